@@ -1,0 +1,128 @@
+/// @file Actions.cpp
+/// @brief The action table of `vdbmesh`: names, one-line descriptions, options with their
+/// types, defaults and docs. Defaults here are the ones the tool uses (Tool.cpp reads them
+/// through ParsedAction), so -help always tells the truth.
+#include "Actions.h"
+
+namespace vdbmesh {
+namespace cli {
+
+namespace {
+
+using T = ValueType;
+
+OptionSpec opt(std::string name, T type, std::string def, std::string doc,
+               std::vector<std::string> choices = {})
+{
+    return OptionSpec{std::move(name), type, std::move(def), std::move(doc), std::move(choices)};
+}
+
+// Options shared by several actions, written once so their docs agree.
+OptionSpec vdbOption() { return opt("vdb", T::Int, "0", "volume to use, by age (0 = newest)"); }
+OptionSpec geoOption() { return opt("geo", T::Int, "0", "mesh to use, by age (0 = newest)"); }
+OptionSpec levelOption()
+{
+    return opt("level", T::Int, "0", "octree level: cells of 2^level voxels");
+}
+OptionSpec isoOption() { return opt("iso", T::Double, "", "isovalue (default: the volume's)"); }
+OptionSpec projectOption()
+{
+    return opt("project", T::Bool, "1", "move boundary vertices onto the isosurface");
+}
+
+std::vector<OptionSpec> sampleOptions(std::vector<OptionSpec> shape)
+{
+    std::vector<OptionSpec> o{opt("voxel", T::Double, "0.05", "voxel size (world units)")};
+    o.insert(o.end(), shape.begin(), shape.end());
+    o.push_back(opt("center", T::Vec3, "0,0,0", "centre X,Y,Z (world units)"));
+    o.push_back(opt("width", T::Double, "3", "narrow-band half width (voxels)"));
+    return o;
+}
+
+std::vector<ActionSpec> makeActions()
+{
+    const OptionSpec radius = opt("radius", T::Double, "1", "radius (world units)");
+    return {
+        {{"read", "i"}, "Read volumes (.vdb, stdin.vdb, .nii, .nrrd, .mha, DICOM dir, .raw, "
+                        ".obj/.ply/.stl/.off), each pushed on the volume stack",
+         {opt("files", T::List, "", "files to read; stdin.vdb reads standard input"),
+          opt("grid", T::String, "", ".vdb: grid name (default: the first float grid)"),
+          isoOption(),
+          opt("inside", T::Choice, "", "material side of iso (default: below for level sets, "
+                                       "above for scans)", {"below", "above"}),
+          opt("dims", T::Int3, "", "raw: samples along X,Y,Z (also makes any file raw)"),
+          opt("type", T::Choice, "uint8", "raw: sample type",
+              {"int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"}),
+          opt("spacing", T::Vec3, "", "voxel size X,Y,Z (overrides the file's)"),
+          opt("origin", T::Vec3, "", "world position X,Y,Z of the first sample"),
+          opt("endian", T::Choice, "little", "raw: byte order", {"little", "big"}),
+          opt("offset", T::Int, "0", "raw: header bytes to skip"),
+          opt("voxel", T::Double, "", "triangle mesh: voxel size (mesh units)"),
+          opt("dim", T::Int, "", "triangle mesh: voxels along the longest axis (if no voxel=)"),
+          opt("width", T::Double, "3", "triangle mesh: narrow-band half width (voxels)")},
+         "files"},
+        {{"sphere"}, "Push a sphere level set", sampleOptions({radius}), ""},
+        {{"torus"}, "Push a torus level set (genus 1)",
+         sampleOptions({opt("radius", T::Double, "1", "major radius (world units)"),
+                        opt("minor", T::Double, "0.4", "minor radius (world units)")}), ""},
+        {{"box"}, "Push a box level set (sharp edges and corners)",
+         sampleOptions({opt("half", T::Vec3, "0.8,0.6,0.4", "half extents X,Y,Z")}), ""},
+        {{"bubble"}, "Push two overlapping spheres as one level set",
+         sampleOptions({radius, opt("separation", T::Double, "1.2", "distance between centres")}),
+         ""},
+        {{"quad"}, "Dual-contour a volume into an all-quad surface mesh (pushed on the mesh stack)",
+         {levelOption(), isoOption(), vdbOption(), projectOption()}, ""},
+        {{"hex"}, "Dual-contour a volume into an all-hex volume mesh (pushed on the mesh stack)",
+         {levelOption(), isoOption(),
+          opt("region", T::Choice, "interior", "what to fill: material, outside up to a sphere, "
+                                               "or between iso and iso2",
+              {"interior", "exterior", "interval"}),
+          opt("iso2", T::Double, "", "interval: the second isovalue"),
+          opt("sphere", T::Double, "", "exterior: outer sphere radius (world units)"),
+          projectOption(), vdbOption()},
+         ""},
+        {{"quality"}, "Print element quality and store per-element metrics on the mesh",
+         {geoOption(), opt("convention", T::Choice, "corner",
+                           "corner: worst corner (METHOD.md); verdict: Verdict's hex rules",
+                           {"corner", "verdict"})},
+         ""},
+        {{"write", "o"}, "Write the mesh to each file (format by extension); a .txt file "
+                         "gets the pipeline as a config file",
+         {opt("files", T::List, "", "files to write: .vtu .vtk .msh .inp .mesh .obj .ply, .txt"),
+          geoOption()},
+         "files"},
+        {{"print"}, "List the volumes and meshes on the stack (newest first)", {}, ""},
+        {{"verbose"}, "Report each action's wall time (and progress on a terminal) on stderr",
+         {}, ""},
+        {{"for"}, "Loop: -for i=START,END[,STEP] ... -end (END excluded); {$i} is the value, "
+                  "{#i} the count", {}, ""},
+        {{"each"}, "Loop: -each s=a,b,c ... -end; {$s} is the value, {#s} the count", {}, ""},
+        {{"end"}, "End of the innermost -for or -each", {}, ""},
+        {{"config", "c"}, "Run the actions stored in config files (as written by -write FILE.txt)",
+         {opt("files", T::List, "", "config files")}, "files"},
+        {{"help", "h"}, "Print this help, or the help of the named actions (-help quad)",
+         {opt("actions", T::List, "", "actions to describe")}, "actions"},
+        {{"version"}, "Print the version", {}, ""},
+    };
+}
+
+} // namespace
+
+const std::string& toolVersion()
+{
+#ifdef VDBMESH_VERSION_STRING
+    static const std::string version = VDBMESH_VERSION_STRING;
+#else
+    static const std::string version = "(unversioned build)";
+#endif
+    return version;
+}
+
+const ActionTable& actionTable()
+{
+    static const ActionTable table(makeActions());
+    return table;
+}
+
+} // namespace cli
+} // namespace vdbmesh

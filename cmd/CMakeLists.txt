@@ -1,0 +1,6 @@
+file(GLOB cmd_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(vdbmesh_cli ${cmd_sources})
+set_target_properties(vdbmesh_cli PROPERTIES OUTPUT_NAME vdbmesh)
+target_link_libraries(vdbmesh_cli PRIVATE vdbmesh)
+target_compile_definitions(vdbmesh_cli PRIVATE VDBMESH_VERSION_STRING="${PROJECT_VERSION}")
+install(TARGETS vdbmesh_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,409 @@
+/// @file Tool.cpp
+/// @brief The handlers behind the actions of Actions.cpp: each checks its preconditions on the
+/// stack (in check() as in run()), then, outside a dry run, calls the library.
+#include "Tool.h"
+
+#include "Actions.h"
+
+#include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/core/Error.h"
+#include "vdbmesh/inputs/ReadVolume.h"
+#include "vdbmesh/inputs/Samples.h"
+#include "vdbmesh/outputs/AtomicFile.h"
+#include "vdbmesh/outputs/WriteMesh.h"
+#include "vdbmesh/quality/Quality.h"
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+
+namespace vdbmesh {
+namespace cli {
+
+namespace {
+
+std::string lowerExtension(const std::string& path)
+{
+    const size_t slash = path.find_last_of('/');
+    const size_t dot = path.find_last_of('.');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+    std::string ext = path.substr(dot);
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext;
+}
+
+bool isConfigFile(const std::string& path) { return lowerExtension(path) == ".txt"; }
+
+/// "1 volume", "2 volumes"; @a many when the plural is not word + "s".
+std::string plural(size_t n, const std::string& word, const std::string& many = "")
+{
+    return std::to_string(n) + " " + (n == 1 ? word : many.empty() ? word + "s" : many);
+}
+
+Vec3 toVec3(const std::array<double, 3>& v) { return Vec3(v[0], v[1], v[2]); }
+
+bool mentionsRepair(const std::string& note)
+{
+    std::string l = note;
+    std::transform(l.begin(), l.end(), l.begin(), [](unsigned char c) { return std::tolower(c); });
+    return l.find("repair") != std::string::npos;
+}
+
+} // namespace
+
+Tool::Tool(std::vector<ParsedAction> pipeline, std::ostream& out, std::ostream& err, bool progress)
+    : mPipeline(std::move(pipeline)), mOut(out), mErr(err), mProgress(progress)
+{
+    // Every action of the table needs a handler; a missing one is a bug, found by any run.
+    for (const auto& spec : actionTable().actions()) {
+        if (!handlers().count(spec.name())) {
+            throw std::logic_error("action -" + spec.name() + " has no handler in Tool.cpp");
+        }
+    }
+}
+
+const std::map<std::string, Tool::Handler>& Tool::handlers()
+{
+    static const std::map<std::string, Handler> table{
+        {"read", &Tool::doRead},       {"sphere", &Tool::doSample}, {"torus", &Tool::doSample},
+        {"box", &Tool::doSample},      {"bubble", &Tool::doSample}, {"quad", &Tool::doQuad},
+        {"hex", &Tool::doHex},         {"quality", &Tool::doQuality},
+        {"write", &Tool::doWrite},     {"print", &Tool::doPrint},   {"verbose", &Tool::doVerbose},
+        // Loops and config files are expanded by the parser; help and version are answered
+        // by main() before a pipeline runs.
+        {"for", &Tool::doNothing},     {"each", &Tool::doNothing},  {"end", &Tool::doNothing},
+        {"config", &Tool::doNothing},  {"help", &Tool::doNothing},  {"version", &Tool::doNothing},
+    };
+    return table;
+}
+
+void Tool::check() { execute(true); }
+void Tool::run() { execute(false); }
+
+void Tool::execute(bool dry)
+{
+    mDry = dry;
+    mVerbose = false;
+    mVolumes.clear();
+    mMeshes.clear();
+    mStdinReads = 0;
+    for (const ParsedAction& action : mPipeline) {
+        const auto start = std::chrono::steady_clock::now();
+        const bool timed = !dry && mVerbose && action.name() != "verbose";
+        // On a terminal, say what is running while it runs; the line is erased afterwards.
+        const bool progress = timed && mProgress;
+        if (progress) mErr << "vdbmesh: running " << action.toString() << " ..." << std::flush;
+        mNotes.clear();
+        try {
+            (this->*handlers().at(action.name()))(action);
+        } catch (...) {
+            if (progress) mErr << "\r\033[K" << std::flush; // the error gets a line of its own
+            throw;
+        }
+        if (progress) mErr << "\r\033[K";
+        for (const auto& note : mNotes) mErr << "vdbmesh: -" << action.name() << ": " << note << "\n";
+        if (timed) {
+            const double seconds =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            mErr << "vdbmesh: " << action.toString() << ": " << std::fixed << std::setprecision(3)
+                 << seconds << " s" << std::defaultfloat << "\n";
+        }
+        mErr << std::flush;
+    }
+}
+
+Tool::VolumeItem& Tool::volumeAt(const ParsedAction& a)
+{
+    const int age = a.getInt("vdb");
+    if (mVolumes.empty()) {
+        throw UsageError("-" + a.name() + ": no volume on the stack (push one first with -read "
+                         "FILE or -sphere)");
+    }
+    if (age < 0 || size_t(age) >= mVolumes.size()) {
+        throw UsageError("-" + a.name() + ": vdb=" + std::to_string(age) + " but the stack holds " +
+                         plural(mVolumes.size(), "volume") + " (vdb=0 is the newest)");
+    }
+    return mVolumes[mVolumes.size() - 1 - size_t(age)];
+}
+
+Tool::MeshItem& Tool::meshAt(const ParsedAction& a)
+{
+    const int age = a.getInt("geo");
+    if (mMeshes.empty()) {
+        throw UsageError("-" + a.name() + ": no mesh on the stack (make one first with -quad or -hex)");
+    }
+    if (age < 0 || size_t(age) >= mMeshes.size()) {
+        throw UsageError("-" + a.name() + ": geo=" + std::to_string(age) + " but the stack holds " +
+                         plural(mMeshes.size(), "mesh", "meshes") + " (geo=0 is the newest)");
+    }
+    return mMeshes[mMeshes.size() - 1 - size_t(age)];
+}
+
+void Tool::doRead(const ParsedAction& a)
+{
+    const auto files = a.getList("files");
+    if (files.empty()) throw UsageError("-read: no file given (e.g. -read scan.vdb)");
+    if (a.isSet("voxel") && a.isSet("dim")) {
+        throw UsageError("-read: voxel= and dim= both set the voxel size of a triangle mesh (give one)");
+    }
+    ReadOptions options;
+    if (a.isSet("grid")) options.grid = a.getString("grid");
+    options.iso = a.optDouble("iso");
+    if (a.isSet("inside")) options.inside = a.getString("inside") == "above" ? Inside::Above : Inside::Below;
+    if (a.isSet("dims")) {
+        options.dims = a.getInt3("dims");
+        for (int d : *options.dims) {
+            if (d <= 0) throw UsageError("-read: dims=" + a.getString("dims") + ": sizes must be positive");
+        }
+    }
+    options.type = a.getString("type");
+    if (a.isSet("spacing")) options.spacing = toVec3(a.getVec3("spacing"));
+    if (a.isSet("origin")) options.origin = toVec3(a.getVec3("origin"));
+    options.endian = a.getString("endian");
+    if (a.getInt("offset") < 0) throw UsageError("-read: offset= must not be negative");
+    options.offset = size_t(a.getInt("offset"));
+    options.voxel = a.optDouble("voxel");
+    if (options.voxel && *options.voxel <= 0) throw UsageError("-read: voxel= must be positive");
+    options.dim = a.optInt("dim");
+    if (options.dim && *options.dim <= 0) throw UsageError("-read: dim= must be positive");
+    options.halfWidth = a.getDouble("width");
+    if (options.halfWidth <= 0) throw UsageError("-read: width= must be positive");
+
+    for (const auto& file : files) {
+        if (file == "stdin.vdb" && ++mStdinReads > 1) {
+            throw UsageError("-read: stdin.vdb given twice (standard input can be read once)");
+        }
+        VolumeItem item{nullptr, file};
+        if (!mDry) {
+            item.volume = std::make_shared<Volume>(readVolume(file, options));
+            item.label = item.volume->name.empty() ? file : item.volume->name;
+        }
+        mVolumes.push_back(std::move(item));
+    }
+}
+
+void Tool::doSample(const ParsedAction& a)
+{
+    SampleParams p;
+    p.voxel = a.getDouble("voxel");
+    p.center = toVec3(a.getVec3("center"));
+    p.halfWidth = a.getDouble("width");
+    if (a.spec().findOption("radius")) p.radius = a.getDouble("radius");
+    if (a.spec().findOption("minor")) p.minor = a.getDouble("minor");
+    if (a.spec().findOption("half")) p.half = toVec3(a.getVec3("half"));
+    if (a.spec().findOption("separation")) p.separation = a.getDouble("separation");
+    if (p.voxel <= 0) throw UsageError("-" + a.name() + ": voxel= must be positive");
+    if (p.halfWidth <= 0) throw UsageError("-" + a.name() + ": width= must be positive");
+    VolumeItem item{nullptr, a.name()};
+    if (!mDry) item.volume = std::make_shared<Volume>(makeSample(a.name(), p).volume);
+    mVolumes.push_back(std::move(item));
+}
+
+namespace {
+
+ContourOptions contourOptions(const ParsedAction& a)
+{
+    ContourOptions o;
+    o.level = a.getInt("level");
+    if (o.level < 0) throw UsageError("-" + a.name() + ": level=" + a.getString("level") + ": must be 0 or more");
+    o.iso = a.optDouble("iso");
+    o.project = a.getBool("project");
+    return o;
+}
+
+} // namespace
+
+void Tool::reportContour(const ContourReport& report)
+{
+    // Repairs change the topology the user asked for, so they are always reported.
+    for (const auto& note : report.notes) {
+        if (mVerbose || mentionsRepair(note)) mNotes.push_back(note);
+    }
+    if (mVerbose) {
+        std::ostringstream line;
+        line << "level " << report.level << ", " << report.boundaryCells << " boundary cells, "
+             << report.addedPoints << " grid points added by repair, " << report.projected
+             << " vertices projected (" << report.projectionKept << " kept), "
+             << report.pulledToCenter << " pulled toward the cell centre";
+        mNotes.push_back(line.str());
+    }
+}
+
+void Tool::doQuad(const ParsedAction& a)
+{
+    const ContourOptions options = contourOptions(a);
+    VolumeItem& source = volumeAt(a);
+    MeshItem item;
+    item.label = "quads of " + source.label;
+    if (!mDry) {
+        ContourReport report;
+        item.quad = std::make_shared<QuadMesh>(contourQuads(*source.volume, options, &report));
+        reportContour(report);
+    }
+    mMeshes.push_back(std::move(item));
+}
+
+void Tool::doHex(const ParsedAction& a)
+{
+    ContourOptions options = contourOptions(a);
+    const std::string region = a.getString("region");
+    options.region = region == "exterior" ? Region::Exterior
+                   : region == "interval" ? Region::Interval : Region::Interior;
+    options.iso2 = a.optDouble("iso2");
+    options.sphereRadius = a.optDouble("sphere");
+    if (options.region == Region::Interval && !options.iso2) {
+        throw UsageError("-hex: region=interval needs iso2= (the second isovalue)");
+    }
+    if (options.region != Region::Interval && options.iso2) {
+        throw UsageError("-hex: iso2= is only used with region=interval (got region=" + region + ")");
+    }
+    if (options.region != Region::Exterior && options.sphereRadius) {
+        throw UsageError("-hex: sphere= is only used with region=exterior (got region=" + region + ")");
+    }
+    if (options.sphereRadius && *options.sphereRadius <= 0) {
+        throw UsageError("-hex: sphere=" + a.getString("sphere") + ": the radius must be positive");
+    }
+    if (options.iso && options.iso2 && *options.iso == *options.iso2) {
+        throw UsageError("-hex: iso= and iso2= are equal: the interval volume is empty");
+    }
+    VolumeItem& source = volumeAt(a);
+    MeshItem item;
+    item.isHex = true;
+    item.label = "hexes of " + source.label;
+    if (!mDry) {
+        ContourReport report;
+        item.hex = std::make_shared<HexMesh>(contourHexes(*source.volume, options, &report));
+        reportContour(report);
+    }
+    mMeshes.push_back(std::move(item));
+}
+
+void Tool::doQuality(const ParsedAction& a)
+{
+    MeshItem& item = meshAt(a);
+    if (mDry) return;
+    const Convention c =
+        a.getString("convention") == "verdict" ? Convention::Verdict : Convention::WorstCorner;
+    std::vector<DataArray> arrays;
+    const QualityReport report = item.isHex ? measureQuality(*item.hex, c, &arrays)
+                                            : measureQuality(*item.quad, c, &arrays);
+    auto& cellData = item.isHex ? item.hex->cellData : item.quad->cellData;
+    for (auto& array : arrays) setArray(cellData, std::move(array));
+    mOut << item.label << ":\n" << formatQualityTable(report) << std::flush;
+}
+
+void Tool::doWrite(const ParsedAction& a)
+{
+    const auto files = a.getList("files");
+    if (files.empty()) throw UsageError("-write: no file given (e.g. -write mesh.vtu)");
+    const bool needsMesh = std::any_of(files.begin(), files.end(),
+                                       [](const std::string& f) { return !isConfigFile(f); });
+    MeshItem* item = needsMesh ? &meshAt(a) : nullptr;
+    if (item) {
+        const auto extensions = writableExtensions(item->isHex);
+        for (const auto& file : files) {
+            if (isConfigFile(file)) continue;
+            const std::string ext = lowerExtension(file);
+            if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) {
+                std::string list;
+                for (const auto& e : extensions) list += (list.empty() ? "" : " ") + e;
+                throw UsageError("-write: " + file + ": cannot write a " +
+                                 (item->isHex ? "hex" : "quad") + " mesh as '" + ext +
+                                 "' (use one of: " + list + ", or .txt for the pipeline)");
+            }
+        }
+    }
+    if (mDry) return;
+    for (const auto& file : files) {
+        if (isConfigFile(file)) {
+            writeConfig(file);
+        } else if (item->isHex) {
+            writeMesh(file, *item->hex);
+        } else {
+            writeMesh(file, *item->quad);
+        }
+        mWritten.push_back(file);
+    }
+}
+
+void Tool::writeConfig(const std::string& path)
+{
+    // The whole pipeline, loops unrolled, without the writes of config files themselves
+    // (replaying the config would otherwise overwrite it).
+    std::vector<ParsedAction> replay;
+    for (const ParsedAction& action : mPipeline) {
+        if (action.name() != "write") {
+            replay.push_back(action);
+            continue;
+        }
+        ParsedAction kept(&action.spec());
+        for (const auto& [key, value] : action.givenValues()) {
+            if (key != "files") kept.set(*action.spec().findOption(key), value);
+        }
+        bool anyMesh = false;
+        for (const auto& file : action.getList("files")) {
+            if (!isConfigFile(file)) {
+                kept.set(*action.spec().findOption("files"), file);
+                anyMesh = true;
+            }
+        }
+        if (anyMesh) replay.push_back(kept);
+    }
+    AtomicFile file(path);
+    file.stream() << formatConfig(replay, toolVersion());
+    file.commit();
+}
+
+void Tool::doPrint(const ParsedAction&)
+{
+    if (mDry) return;
+    mOut << "volumes (" << mVolumes.size() << ", newest first):\n";
+    for (size_t age = 0; age < mVolumes.size(); ++age) {
+        const Volume& v = *mVolumes[mVolumes.size() - 1 - age].volume;
+        mOut << "  vdb=" << age << "  " << (v.name.empty() ? "(unnamed)" : v.name) << "  "
+             << openvdb::GridBase::gridClassToString(v.grid->getGridClass()) << "  voxel "
+             << v.grid->voxelSize()[0] << "  active voxels " << v.grid->activeVoxelCount()
+             << "  iso ";
+        if (v.iso) mOut << *v.iso; else mOut << "unset";
+        mOut
+             << " (material " << (v.inside == Inside::Below ? "below" : "above") << ")  from "
+             << v.source << "\n";
+    }
+    mOut << "meshes (" << mMeshes.size() << ", newest first):\n";
+    for (size_t age = 0; age < mMeshes.size(); ++age) {
+        const MeshItem& m = mMeshes[mMeshes.size() - 1 - age];
+        mOut << "  geo=" << age << "  " << m.label << ": ";
+        const auto& cellData = m.isHex ? m.hex->cellData : m.quad->cellData;
+        if (m.isHex) {
+            mOut << plural(m.hex->points.size(), "point") << ", " << plural(m.hex->hexes.size(), "hex", "hexes") << ", "
+                 << plural(m.hex->boundary.size(), "boundary quad");
+        } else {
+            mOut << plural(m.quad->points.size(), "point") << ", " << plural(m.quad->quads.size(), "quad");
+        }
+        if (!cellData.empty()) {
+            mOut << "; cell data:";
+            for (const auto& array : cellData) mOut << " " << array.name;
+        }
+        mOut << "\n";
+    }
+    mOut << std::flush;
+}
+
+void Tool::doVerbose(const ParsedAction&) { mVerbose = true; }
+
+void Tool::doNothing(const ParsedAction&) {}
+
+size_t Tool::removeWrittenFiles()
+{
+    size_t removed = 0;
+    for (const auto& file : mWritten) removed += std::remove(file.c_str()) == 0;
+    mWritten.clear();
+    return removed;
+}
+
+} // namespace cli
+} // namespace vdbmesh

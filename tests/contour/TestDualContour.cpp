@@ -1,0 +1,208 @@
+// Dual contouring on the analytic samples: closed, oriented 2-manifold surfaces with the right
+// Euler characteristic, conforming hex meshes with no inverted element, volumes against the
+// analytic values, boundary vertices on the isosurface, and thread-count independence.
+#include "support/MeshChecks.h"
+#include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/inputs/Samples.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+#include <numeric>
+
+using namespace vdbmesh;
+
+namespace {
+
+Sample sample(const std::string& name, double voxel)
+{
+    SampleParams p;
+    p.voxel = voxel;
+    return makeSample(name, p);
+}
+
+/// Mean and max |distance| of the mesh's boundary vertices to the exact surface, in voxels.
+std::pair<double, double> boundaryDistance(const Sample& s, const std::vector<Vec3>& points,
+                                           const std::vector<Quad>& quads, double voxel)
+{
+    std::vector<char> used(points.size(), 0);
+    for (const Quad& q : quads)
+        for (Index v : q) used[v] = 1;
+    double sum = 0, worst = 0;
+    size_t n = 0;
+    for (size_t v = 0; v < points.size(); ++v) {
+        if (!used[v]) continue;
+        const double d = std::abs(s.distance(points[v])) / voxel;
+        sum += d;
+        worst = std::max(worst, d);
+        ++n;
+    }
+    return {sum / double(n), worst};
+}
+
+void expectClosedManifold(const std::vector<Quad>& quads, long euler, size_t components = 1)
+{
+    const test::SurfaceCheck c = test::checkSurface(quads);
+    EXPECT_TRUE(c.closed) << c.problem;
+    EXPECT_TRUE(c.oriented) << c.problem;
+    EXPECT_TRUE(c.manifold) << c.problem;
+    ASSERT_EQ(c.components, components);
+    for (long e : c.euler) EXPECT_EQ(e, euler);
+}
+
+void expectValidHexMesh(const HexMesh& mesh)
+{
+    const test::HexCheck h = test::checkHexes(mesh);
+    EXPECT_TRUE(h.conforming) << h.problem;
+    EXPECT_TRUE(h.boundaryMatches) << h.problem;
+    EXPECT_EQ(h.inverted, 0u);
+    EXPECT_EQ(mesh.boundary.size(), mesh.boundaryTags.size());
+}
+
+} // namespace
+
+TEST(DualContour, SphereQuadsClosedGenusZeroOnSurface)
+{
+    const double voxel = 0.1;
+    const Sample s = sample("sphere", voxel);
+    ContourReport report;
+    const QuadMesh mesh = contourQuads(s.volume, ContourOptions{}, &report);
+    ASSERT_GT(mesh.quads.size(), 100u);
+    expectClosedManifold(mesh.quads, 2);
+    EXPECT_GT(test::enclosedVolume(mesh.points, mesh.quads), 0.0) << "quads must face outward";
+    const auto [mean, worst] = boundaryDistance(s, mesh.points, mesh.quads, voxel);
+    EXPECT_LT(mean, 0.05);
+    EXPECT_LT(worst, 0.5);
+}
+
+TEST(DualContour, TorusAndBubbleTopology)
+{
+    const QuadMesh torus = contourQuads(sample("torus", 0.05).volume, ContourOptions{});
+    expectClosedManifold(torus.quads, 0);
+    const QuadMesh bubble = contourQuads(sample("bubble", 0.1).volume, ContourOptions{});
+    expectClosedManifold(bubble.quads, 2);
+}
+
+TEST(DualContour, SphereHexVolumeWithinOnePercent)
+{
+    const double voxel = 0.05;
+    const Sample s = sample("sphere", voxel);
+    ContourReport report;
+    const HexMesh mesh = contourHexes(s.volume, ContourOptions{}, &report);
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 2);
+    const double v = test::hexVolume(mesh);
+    EXPECT_NEAR(v / s.exactVolume, 1.0, 0.01);
+    EXPECT_NEAR(test::enclosedVolume(mesh.points, mesh.boundary), v, 1e-9 * v);
+    const auto [mean, worst] = boundaryDistance(s, mesh.points, mesh.boundary, voxel);
+    EXPECT_LT(mean, 0.05);
+}
+
+TEST(DualContour, TorusHexVolumeWithinOnePercent)
+{
+    const double voxel = 0.025;
+    const Sample s = sample("torus", voxel);
+    const HexMesh mesh = contourHexes(s.volume, ContourOptions{});
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 0);
+    EXPECT_NEAR(test::hexVolume(mesh) / s.exactVolume, 1.0, 0.01);
+}
+
+TEST(DualContour, CoarseLevelsStayValid)
+{
+    const Sample s = sample("sphere", 0.05);
+    for (int level = 1; level <= 2; ++level) {
+        ContourOptions o;
+        o.level = level;
+        const HexMesh mesh = contourHexes(s.volume, o);
+        expectValidHexMesh(mesh);
+        expectClosedManifold(mesh.boundary, 2);
+        EXPECT_NEAR(test::hexVolume(mesh) / s.exactVolume, 1.0, 0.03 * level);
+    }
+}
+
+TEST(DualContour, BoxKeepsSharpCornersAndEdges)
+{
+    const double voxel = 0.05;
+    const Sample s = sample("box", voxel);
+    const HexMesh mesh = contourHexes(s.volume, ContourOptions{});
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 2);
+    // The half extents are not multiples of the voxel: only QEF vertices reach the corners.
+    SampleParams p;
+    for (int corner = 0; corner < 8; ++corner) {
+        const Vec3 c((corner & 1 ? 1 : -1) * p.half.x(), (corner & 2 ? 1 : -1) * p.half.y(),
+                     (corner & 4 ? 1 : -1) * p.half.z());
+        double nearest = 1e9;
+        for (const Vec3& x : mesh.points) nearest = std::min(nearest, (x - c).length());
+        EXPECT_LT(nearest / voxel, 0.05) << "corner " << corner;
+    }
+    EXPECT_NEAR(test::hexVolume(mesh) / s.exactVolume, 1.0, 0.002);
+}
+
+TEST(DualContour, ExteriorMeshHasTwoTaggedBoundaries)
+{
+    const double voxel = 0.1;
+    const Sample s = sample("sphere", voxel);
+    ContourOptions o;
+    o.region = Region::Exterior;
+    o.sphereRadius = 2.0;
+    const HexMesh mesh = contourHexes(s.volume, o);
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 2, 2);
+    ASSERT_EQ(mesh.surfaces.size(), 2u);
+    std::vector<Quad> inner, outer;
+    for (size_t q = 0; q < mesh.boundary.size(); ++q)
+        (mesh.boundaryTags[q] == 0 ? inner : outer).push_back(mesh.boundary[q]);
+    expectClosedManifold(inner, 2);
+    expectClosedManifold(outer, 2);
+    const double exact = 4.0 / 3.0 * M_PI * (8.0 - 1.0);
+    EXPECT_NEAR(test::hexVolume(mesh) / exact, 1.0, 0.02);
+    double sum = 0, worst = 0;
+    for (const Quad& q : outer)
+        for (Index v : q) {
+            const double d = std::abs(mesh.points[v].length() - 2.0) / voxel;
+            sum += d / 4.0;
+            worst = std::max(worst, d);
+        }
+    EXPECT_LT(sum / double(outer.size()), 0.05);
+    EXPECT_LT(worst, 0.5);
+}
+
+TEST(DualContour, IntervalMeshIsAShell)
+{
+    const double voxel = 0.05;
+    const Sample s = sample("sphere", voxel);
+    ContourOptions o;
+    o.region = Region::Interval;
+    o.iso = -0.1; // both inside the narrow band (3 voxels = 0.15)
+    o.iso2 = 0.1;
+    const HexMesh mesh = contourHexes(s.volume, o);
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 2, 2);
+    const double exact = 4.0 / 3.0 * M_PI * (std::pow(1.1, 3) - std::pow(0.9, 3));
+    EXPECT_NEAR(test::hexVolume(mesh) / exact, 1.0, 0.02);
+}
+
+TEST(DualContour, SameOutputWithOneAndTwoThreads)
+{
+    const Sample s = sample("torus", 0.05);
+    auto run = [&](int threads) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        return contourHexes(s.volume, ContourOptions{});
+    };
+    const HexMesh a = run(1), b = run(2);
+    ASSERT_EQ(a.points.size(), b.points.size());
+    ASSERT_EQ(a.hexes, b.hexes);
+    ASSERT_EQ(a.boundary, b.boundary);
+    for (size_t i = 0; i < a.points.size(); ++i) ASSERT_EQ(a.points[i], b.points[i]);
+}
+
+TEST(DualContour, NoCrossingIsAnInputError)
+{
+    const Sample s = sample("sphere", 0.1);
+    ContourOptions o;
+    o.iso = 5.0; // beyond the band: everything inside
+    EXPECT_THROW(contourQuads(s.volume, o), std::exception);
+}

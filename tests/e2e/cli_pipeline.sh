@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Whole pipelines through the vdbmesh binary: samples to hex meshes with quality, reading a
+# level set piped from vdb_tool, loops writing one file per value, config files written by
+# -write FILE.txt and replayed by -config. Usage: cli_pipeline.sh VDBMESH SOURCE_DIR
+set -euo pipefail
+VDBMESH=$1
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+
+fail() { echo "FAIL: $*"; exit 1; }
+
+# Hex mesh with quality: the table goes to stdout, the metrics into the .vtu.
+"$VDBMESH" -sphere voxel=0.1 -hex level=0 -quality -write "$T/out.vtu" >"$T/quality.txt" \
+    || fail "sphere -hex -quality -write out.vtu exited $?"
+[ -s "$T/out.vtu" ] || fail "out.vtu missing or empty"
+grep -q "VTKFile" "$T/out.vtu" || fail "out.vtu is not a VTK XML file"
+grep -q "scaled_jacobian" "$T/out.vtu" || fail "out.vtu lacks the scaled_jacobian array from -quality"
+[ -s "$T/quality.txt" ] || fail "-quality printed nothing"
+
+# A level set streamed from vdb_tool (vdb_tool writes a VDB to standard output as stdout.vdb).
+if command -v vdb_tool >/dev/null; then
+    vdb_tool -sphere voxel=0.1 radius=1 -write stdout.vdb 2>/dev/null \
+        | "$VDBMESH" -read stdin.vdb -quad -write "$T/s.obj" || fail "vdb_tool | vdbmesh -read stdin.vdb failed"
+    [ -s "$T/s.obj" ] || fail "s.obj missing"
+    # All faces are quads: 4 vertex references per 'f' line.
+    awk '$1 == "f" && NF != 5 { bad = 1 } $1 == "f" { n++ } END { exit !(n > 0 && !bad) }' "$T/s.obj" \
+        || fail "s.obj has no faces or a face that is not a quad"
+else
+    echo "note: vdb_tool not found, pipe test skipped"
+fi
+
+# Loops: one file per radius, named by substitution.
+"$VDBMESH" -for r=1,3 -sphere voxel=0.1 radius={\$r} -quad -write "$T/sphere_{\$r}.obj" -end
+[ -s "$T/sphere_1.obj" ] && [ -s "$T/sphere_2.obj" ] || fail "-for loop outputs missing"
+[ ! -e "$T/sphere_3.obj" ] || fail "-for end value must be excluded"
+n1=$(grep -c '^v ' "$T/sphere_1.obj"); n2=$(grep -c '^v ' "$T/sphere_2.obj")
+[ "$n2" -gt "$n1" ] || fail "the radius-2 sphere should have more vertices ($n2) than radius 1 ($n1)"
+
+# -write FILE.txt stores the pipeline; -config replays it to the same output.
+"$VDBMESH" -torus voxel=0.08 -quad -write "$T/torus.obj" "$T/pipeline.txt"
+grep -q '^-torus voxel=0.08' "$T/pipeline.txt" || fail "pipeline.txt lacks the -torus action"
+grep -q 'pipeline.txt' "$T/pipeline.txt" && fail "pipeline.txt must not rewrite itself"
+mv "$T/torus.obj" "$T/torus_first.obj"
+"$VDBMESH" -config "$T/pipeline.txt" || fail "-config pipeline.txt failed"
+cmp -s "$T/torus.obj" "$T/torus_first.obj" || fail "replaying pipeline.txt gave a different torus.obj"
+
+# -print lists the stack; -verbose times every action on stderr.
+"$VDBMESH" -verbose -sphere voxel=0.1 -box voxel=0.1 -hex vdb=0 -print >"$T/print.txt" 2>"$T/verbose.txt"
+grep -q "vdb=1" "$T/print.txt" || fail "-print does not list two volumes"
+grep -q "geo=0" "$T/print.txt" || fail "-print does not list the mesh"
+grep -q "^vdbmesh: -hex .*: [0-9.]* s$" "$T/verbose.txt" || fail "-verbose printed no time for -hex"
+
+echo "cli_pipeline: all checks passed"

@@ -1,0 +1,176 @@
+#include "vdbmesh/contour/CellVertices.h"
+
+#include "vdbmesh/contour/Qef.h"
+
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_for.h>
+
+#include <limits>
+
+namespace vdbmesh {
+namespace contour {
+
+namespace {
+
+using openvdb::Coord;
+constexpr openvdb::Index32 kNone = std::numeric_limits<openvdb::Index32>::max();
+using CellLeaves = openvdb::tree::LeafManager<openvdb::UInt32Tree>;
+using PointAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
+
+Coord corner(const Coord& c, int i) { return c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1); }
+
+/// Keeps the cells to mesh, marks them boundary (1) or interior (0), counts them per leaf.
+struct ClassifyCells {
+    const openvdb::MaskTree* points;
+    const CellLeaves* leaves;
+    bool withInterior;
+    std::vector<size_t>* counts;
+
+    void operator()(const tbb::blocked_range<size_t>& range) const
+    {
+        PointAccessor acc(*points);
+        for (size_t n = range.begin(); n != range.end(); ++n) {
+            auto& leaf = leaves->leaf(n);
+            size_t count = 0;
+            for (auto it = leaf.beginValueOn(); it; ++it) {
+                int material = 0;
+                for (int i = 0; i < 8; ++i) material += acc.isValueOn(corner(it.getCoord(), i));
+                const bool keep = material > 0 && (material < 8 || withInterior);
+                if (!keep) {
+                    it.setValueOff();
+                    continue;
+                }
+                it.setValue(material < 8 ? 1u : 0u);
+                ++count;
+            }
+            (*counts)[n] = count;
+        }
+    }
+};
+
+/// Numbers the kept cells (leaf order) and places their vertices.
+struct PlaceVertices {
+    const Domain* domain;
+    const openvdb::MaskTree* points;
+    const CellLeaves* leaves;
+    const std::vector<size_t>* offsets;
+    CellVertices* out;
+
+    void operator()(const tbb::blocked_range<size_t>& range) const
+    {
+        PointAccessor acc(*points);
+        DomainSampler sampler(*domain);
+        const int s = domain->stride;
+        for (size_t n = range.begin(); n != range.end(); ++n) {
+            auto& leaf = leaves->leaf(n);
+            size_t v = (*offsets)[n];
+            for (auto it = leaf.beginValueOn(); it; ++it, ++v) {
+                const Coord c = it.getCoord();
+                const bool boundary = it.getValue() == 1u;
+                it.setValue(openvdb::Index32(v));
+                const Vec3 centre = domain->indexToWorld((c.asVec3d() + Vec3(0.5)) * double(s));
+                out->cell[v] = c;
+                out->centers[v] = centre;
+                out->boundary[v] = boundary;
+                out->positions[v] = centre;
+                if (boundary) placeBoundaryVertex(sampler, acc, c, v, centre);
+            }
+        }
+    }
+
+    void placeBoundaryVertex(const DomainSampler& sampler, const PointAccessor& acc,
+                             const Coord& c, size_t v, const Vec3& centre) const
+    {
+        const int s = domain->stride;
+        Qef qef;
+        int crossings[4] = {0, 0, 0, 0};
+        for (int axis = 0; axis < 3; ++axis) {
+            for (int i = 0; i < 8; ++i) {
+                if (i & (1 << axis)) continue;
+                const Coord a = corner(c, i), b = corner(c, i | (1 << axis));
+                const bool ma = acc.isValueOn(a), mb = acc.isValueOn(b);
+                if (ma == mb) continue;
+                const Coord from = fine(ma ? a : b, s), to = fine(ma ? b : a, s);
+                const int term = std::max(0, sampler.violated(to));
+                const Vec3 crossing = edgeCrossing(sampler, term, from, to, s);
+                Vec3 normal = sampler.worldGradient(term, crossing);
+                if (!(normal.length() > 1e-12))
+                    normal = domain->indexToWorld(to.asVec3d()) - domain->indexToWorld(from.asVec3d());
+                normal.normalize();
+                // Solved around the cell centre for well-conditioned sums.
+                qef.add(domain->indexToWorld(crossing) - centre, normal);
+                ++crossings[std::min(term, 3)];
+            }
+        }
+        const QefSolution solution = qef.solve();
+        Vec3 x = solution.point + centre;
+        // Keep the vertex inside its cell, else fall back to the mass point.
+        const Vec3 index = domain->worldToIndex(x) / double(s) - c.asVec3d();
+        const double tolerance = 1e-9;
+        if (!(index.x() >= -tolerance && index.y() >= -tolerance && index.z() >= -tolerance &&
+              index.x() <= 1 + tolerance && index.y() <= 1 + tolerance && index.z() <= 1 + tolerance))
+            x = solution.mass + centre;
+        out->positions[v] = x;
+        out->rank[v] = static_cast<signed char>(solution.rank);
+        int best = 0;
+        for (int t = 1; t < 4; ++t)
+            if (crossings[t] > crossings[best]) best = t;
+        out->tag[v] = static_cast<signed char>(best);
+    }
+};
+
+} // namespace
+
+Vec3 edgeCrossing(const DomainSampler& sampler, int term, const Coord& from, const Coord& to,
+                  int stride)
+{
+    const Coord step((to.x() - from.x()) / stride, (to.y() - from.y()) / stride,
+                     (to.z() - from.z()) / stride);
+    double previous = sampler.value(term, from);
+    if (!(previous < 0.0)) {
+        // A point added by the repair: the surface passes between it and its neighbour.
+        return 0.5 * (from.asVec3d() + to.asVec3d());
+    }
+    for (int k = 1; k <= stride; ++k) {
+        const Coord p = from + Coord(step.x() * k, step.y() * k, step.z() * k);
+        const double g = sampler.value(term, p);
+        if (!(g < 0.0)) {
+            const double t = (k - 1) + previous / (previous - g);
+            return from.asVec3d() + step.asVec3d() * t;
+        }
+        previous = g;
+    }
+    return to.asVec3d();
+}
+
+CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& points,
+                               bool withInterior)
+{
+    CellVertices out;
+    out.index = std::make_shared<openvdb::UInt32Tree>(points, kNone, 1u, openvdb::TopologyCopy());
+    // Cell c has corners c + {0,1}^3: every cell touching a material point is within one of it.
+    openvdb::tools::dilateActiveValues(*out.index, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    CellLeaves leaves(*out.index);
+    const size_t leafCount = leaves.leafCount();
+    std::vector<size_t> counts(leafCount), offsets(leafCount + 1, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
+                      ClassifyCells{&points, &leaves, withInterior, &counts});
+    for (size_t n = 0; n < leafCount; ++n) offsets[n + 1] = offsets[n] + counts[n];
+    const size_t total = offsets[leafCount];
+    out.positions.resize(total);
+    out.centers.resize(total);
+    out.cell.resize(total);
+    out.boundary.resize(total);
+    out.tag.assign(total, -1);
+    out.rank.assign(total, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
+                      PlaceVertices{&domain, &points, &leaves, &offsets, &out});
+    for (char b : out.boundary) out.boundaryCount += size_t(b);
+    return out;
+}
+
+} // namespace contour
+} // namespace vdbmesh

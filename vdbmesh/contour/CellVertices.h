@@ -1,0 +1,37 @@
+/// @file CellVertices.h
+/// @brief One mesh vertex per cell that touches a material grid point: the QEF minimizer of the
+/// cell's Hermite data for a boundary cell, the cell centre for an interior cell.
+#pragma once
+
+#include "vdbmesh/contour/Domain.h"
+
+#include <openvdb/openvdb.h>
+
+#include <vector>
+
+namespace vdbmesh {
+namespace contour {
+
+struct CellVertices {
+    openvdb::UInt32Tree::Ptr index;   ///< coarse cell (min corner) -> vertex index
+    std::vector<Vec3> positions;      ///< world space
+    std::vector<Vec3> centers;        ///< world-space cell centres (always a valid position)
+    std::vector<openvdb::Coord> cell; ///< per vertex: its coarse cell
+    std::vector<char> boundary;       ///< per vertex: 1 for a boundary cell
+    std::vector<signed char> tag;     ///< per boundary vertex: the surface most of its edges cross
+    std::vector<signed char> rank;    ///< per boundary vertex: QEF rank (1 smooth, 2 edge, 3 corner)
+    size_t boundaryCount = 0;
+};
+
+/// Cells with 1..7 material corners (boundary) and, when @a withInterior, 8 (interior).
+/// Vertex numbering follows the tree's leaf order, independent of the thread count.
+CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& points,
+                               bool withInterior);
+
+/// Where the edge from material fine point @a from to non-material fine point @a to crosses
+/// surface @a term (fine index space), found on the finest grid along the edge.
+Vec3 edgeCrossing(const DomainSampler& sampler, int term, const openvdb::Coord& from,
+                  const openvdb::Coord& to, int stride);
+
+} // namespace contour
+} // namespace vdbmesh

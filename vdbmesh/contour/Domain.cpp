@@ -1,0 +1,142 @@
+#include "vdbmesh/contour/Domain.h"
+
+#include "vdbmesh/core/Error.h"
+
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_reduce.h>
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace vdbmesh {
+namespace contour {
+
+namespace {
+
+/// g < 0 on the material side of isovalue @a iso for a volume whose material is @a inside.
+Term isoTerm(double iso, Inside inside)
+{
+    Term t;
+    t.kind = Term::Kind::Grid;
+    t.iso = iso;
+    t.sign = inside == Inside::Below ? 1.0 : -1.0;
+    return t;
+}
+
+/// Index bounding box of the leaf voxels on the material side of @a term (tiles included).
+openvdb::CoordBBox materialBoundingBox(const openvdb::FloatGrid& grid, const Term& term)
+{
+    using Leaves = openvdb::tree::LeafManager<const openvdb::FloatTree>;
+    Leaves leaves(grid.tree());
+    auto inside = [&](float v) { return term.sign * (double(v) - term.iso) < 0.0; };
+    openvdb::CoordBBox box = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, leaves.leafCount()), openvdb::CoordBBox(),
+        [&](const tbb::blocked_range<size_t>& r, openvdb::CoordBBox b) {
+            for (size_t n = r.begin(); n != r.end(); ++n)
+                for (auto it = leaves.leaf(n).cbeginValueAll(); it; ++it)
+                    if (inside(*it)) b.expand(it.getCoord());
+            return b;
+        },
+        [](openvdb::CoordBBox a, const openvdb::CoordBBox& b) {
+            a.expand(b);
+            return a;
+        });
+    for (auto it = grid.tree().cbeginValueAll(); it; ++it)
+        if (!it.isVoxelValue() && inside(*it)) box.expand(it.getBoundingBox());
+    return box;
+}
+
+std::string str(double v)
+{
+    std::ostringstream os;
+    os << v;
+    return os.str();
+}
+
+} // namespace
+
+Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexMesh)
+{
+    if (!volume.grid) throw InputError(volume.source, "no grid to mesh");
+    const openvdb::math::Transform& xform = volume.grid->transform();
+    if (!xform.isLinear())
+        throw InputError(volume.source, "the grid's transform is not linear (frustum grids are not "
+                                        "supported; resample it to a linear transform first)");
+    if (options.level < 0 || options.level > 12)
+        throw UsageError("level=" + std::to_string(options.level) + " is out of range (0 to 12)");
+
+    Domain domain;
+    domain.grid = volume.grid.get();
+    domain.source = volume.source;
+    domain.stride = 1 << options.level;
+    const openvdb::math::Mat4d m = xform.baseMap()->getAffineMap()->getMat4();
+    domain.jacobian = m.getMat3().transpose(); // OpenVDB maps row vectors: world = index * M
+    domain.translation = m.getTranslation();
+    if (std::abs(domain.jacobian.det()) < 1e-300)
+        throw InputError(volume.source, "the grid's transform is singular (a zero voxel size)");
+    domain.inverse = domain.jacobian.inverse();
+    domain.inverseTranspose = domain.inverse.transpose();
+    domain.mirrored = domain.jacobian.det() < 0.0;
+
+    const double iso = options.iso ? *options.iso : requireIso(volume);
+    if (!std::isfinite(iso)) throw UsageError("iso must be a finite number");
+    if (!hexMesh && options.region != Region::Interior)
+        throw UsageError("region= applies to -hex only (a -quad surface has no region)");
+    if (options.iso2 && options.region != Region::Interval)
+        throw UsageError("iso2= needs region=interval");
+    if (options.sphereRadius && options.region != Region::Exterior)
+        throw UsageError("sphere= needs region=exterior");
+
+    switch (options.region) {
+    case Region::Interior:
+        domain.terms.push_back(isoTerm(iso, volume.inside));
+        domain.surfaceNames = {"isosurface"};
+        break;
+    case Region::Exterior: {
+        Term outside = isoTerm(iso, volume.inside);
+        outside.sign = -outside.sign;
+        domain.terms.push_back(outside);
+        // The outer sphere: centred on the object's bounding box, by default twice its radius.
+        const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, isoTerm(iso, volume.inside));
+        if (box.empty())
+            throw InputError(volume.source, "nothing is inside the isosurface at iso " + str(iso));
+        Vec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
+        for (int corner = 0; corner < 8; ++corner) {
+            const Vec3 w = domain.indexToWorld(Vec3(corner & 1 ? box.max().x() : box.min().x(),
+                                                    corner & 2 ? box.max().y() : box.min().y(),
+                                                    corner & 4 ? box.max().z() : box.min().z()));
+            lo = minComponent(lo, w);
+            hi = maxComponent(hi, w);
+        }
+        Term sphere;
+        sphere.kind = Term::Kind::Sphere;
+        sphere.center = 0.5 * (lo + hi);
+        const double halfDiagonal = 0.5 * (hi - lo).length();
+        sphere.radius = options.sphereRadius ? *options.sphereRadius : 2.0 * halfDiagonal;
+        if (!(sphere.radius > 0.0) || !std::isfinite(sphere.radius))
+            throw UsageError("sphere=" + str(sphere.radius) + " must be a positive radius");
+        if (sphere.radius <= halfDiagonal)
+            throw UsageError("sphere=" + str(sphere.radius) + " does not enclose the object (its "
+                             "bounding box needs a radius above " + str(halfDiagonal) + ")");
+        domain.terms.push_back(sphere);
+        domain.surfaceNames = {"isosurface", "outer_sphere"};
+        break;
+    }
+    case Region::Interval: {
+        if (!options.iso2) throw UsageError("region=interval needs iso2=");
+        const double a = std::min(iso, *options.iso2), b = std::max(iso, *options.iso2);
+        if (!(a < b)) throw UsageError("region=interval needs iso2 different from iso");
+        // Material is a <= F <= b whatever the volume's inside side.
+        domain.terms.push_back(isoTerm(a, Inside::Above));
+        domain.terms.push_back(isoTerm(b, Inside::Below));
+        domain.surfaceNames = {"isosurface_" + str(a), "isosurface_" + str(b)};
+        break;
+    }
+    }
+    return domain;
+}
+
+} // namespace contour
+} // namespace vdbmesh

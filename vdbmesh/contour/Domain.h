@@ -1,0 +1,132 @@
+/// @file Domain.h
+/// @brief The meshed domain as the intersection of half-spaces g_j < 0, one per bounding surface
+/// (the isosurface, a second isovalue, an outer sphere), sampled on the fine grid.
+///
+/// A grid point is material when every g_j is negative there. The first g_j that a non-material
+/// point violates names the surface a sign-change edge crosses, so each boundary quad knows which
+/// surface it lies on.
+#pragma once
+
+#include "vdbmesh/contour/DualContour.h"
+
+#include <openvdb/math/Mat3.h>
+#include <openvdb/tools/Interpolation.h>
+
+#include <vector>
+
+namespace vdbmesh {
+namespace contour {
+
+/// Fine grid point of coarse point @a c at @a stride voxels per cell.
+inline openvdb::Coord fine(const openvdb::Coord& c, int stride)
+{
+    return openvdb::Coord(c.x() * stride, c.y() * stride, c.z() * stride);
+}
+
+/// One bounding surface: g = sign * (F - iso) on the grid, or |x - centre| - radius in world space.
+struct Term {
+    enum class Kind { Grid, Sphere } kind = Kind::Grid;
+    double sign = 1.0;
+    double iso = 0.0;
+    Vec3 center{0.0};
+    double radius = 0.0;
+};
+
+/// The domain at one octree level, with the grid's (affine) index-to-world map.
+struct Domain {
+    const openvdb::FloatGrid* grid = nullptr;
+    std::vector<Term> terms;       ///< index = surface tag
+    SurfaceNames surfaceNames;
+    int stride = 1;                ///< fine voxels per coarse cell edge: 2^level
+    openvdb::math::Mat3d jacobian; ///< world = jacobian * index + translation
+    openvdb::math::Mat3d inverse;
+    openvdb::math::Mat3d inverseTranspose;
+    Vec3 translation{0.0};
+    bool mirrored = false;         ///< the map reverses orientation (negative determinant)
+    std::string source;
+
+    Vec3 indexToWorld(const Vec3& index) const { return jacobian * index + translation; }
+    Vec3 worldToIndex(const Vec3& world) const { return inverse * (world - translation); }
+    /// A world-space normal of the index-space plane orthogonal to axis @a axis.
+    Vec3 worldNormalOfAxis(int axis) const
+    {
+        Vec3 e(0.0);
+        e[axis] = 1.0;
+        return inverseTranspose * e;
+    }
+};
+
+/// Builds the domain of @a options over @a volume (throws InputError for impossible requests).
+Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexMesh);
+
+/// Samples a Domain; holds its own grid accessor, so make one per thread.
+class DomainSampler {
+public:
+    explicit DomainSampler(const Domain& domain)
+        : mDomain(domain), mAccessor(domain.grid->getConstAccessor()) {}
+
+    const Domain& domain() const { return mDomain; }
+
+    /// g_j at a fine grid point.
+    double value(int term, const openvdb::Coord& fine) const
+    {
+        const Term& t = mDomain.terms[term];
+        if (t.kind == Term::Kind::Grid) return t.sign * (double(mAccessor.getValue(fine)) - t.iso);
+        return (mDomain.indexToWorld(fine.asVec3d()) - t.center).length() - t.radius;
+    }
+
+    /// g_j at a fine index-space position (trilinear interpolation of the grid).
+    double value(int term, const Vec3& fineIndex) const
+    {
+        const Term& t = mDomain.terms[term];
+        if (t.kind == Term::Kind::Grid) {
+            const double v = openvdb::tools::BoxSampler::sample(mAccessor, fineIndex);
+            return t.sign * (v - t.iso);
+        }
+        return (mDomain.indexToWorld(fineIndex) - t.center).length() - t.radius;
+    }
+
+    /// World-space gradient of g_j at a fine index-space position.
+    Vec3 worldGradient(int term, const Vec3& fineIndex) const
+    {
+        const Term& t = mDomain.terms[term];
+        if (t.kind == Term::Kind::Sphere) {
+            Vec3 d = mDomain.indexToWorld(fineIndex) - t.center;
+            const double len = d.length();
+            return len > 0 ? d / len : Vec3(0.0);
+        }
+        // Central differences of the trilinear interpolant, half a voxel each way.
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 lo = fineIndex, hi = fineIndex;
+            lo[a] -= 0.5;
+            hi[a] += 0.5;
+            g[a] = openvdb::tools::BoxSampler::sample(mAccessor, hi) -
+                   openvdb::tools::BoxSampler::sample(mAccessor, lo);
+        }
+        return (mDomain.inverseTranspose * g) * t.sign;
+    }
+
+    /// -1 when the fine point is material, else the first violated term.
+    int violated(const openvdb::Coord& fine) const
+    {
+        for (int j = 0; j < int(mDomain.terms.size()); ++j)
+            if (!(value(j, fine) < 0.0)) return j;
+        return -1;
+    }
+
+    /// max_j g_j: negative inside, and how far from material a point is.
+    double materialValue(const openvdb::Coord& fine) const
+    {
+        double m = -std::numeric_limits<double>::max();
+        for (int j = 0; j < int(mDomain.terms.size()); ++j) m = std::max(m, value(j, fine));
+        return m;
+    }
+
+private:
+    const Domain& mDomain;
+    openvdb::FloatGrid::ConstAccessor mAccessor;
+};
+
+} // namespace contour
+} // namespace vdbmesh

@@ -1,0 +1,108 @@
+#include "vdbmesh/contour/DualContour.h"
+
+#include "vdbmesh/contour/CellVertices.h"
+#include "vdbmesh/contour/Domain.h"
+#include "vdbmesh/contour/Elements.h"
+#include "vdbmesh/contour/MaterialPoints.h"
+#include "vdbmesh/contour/VertexPlacement.h"
+#include "vdbmesh/core/Error.h"
+
+#include <openvdb/tools/Statistics.h>
+
+#include <sstream>
+
+namespace vdbmesh {
+
+namespace {
+
+using namespace contour;
+
+void noCrossing(const Domain& domain, const Volume& volume)
+{
+    float lo = 0, hi = 0;
+    volume.grid->evalMinMax(lo, hi);
+    std::ostringstream os;
+    os << "no crossing of the isovalue";
+    if (domain.terms.size() && domain.terms[0].kind == Term::Kind::Grid)
+        os << " " << domain.terms[0].iso;
+    os << " at level " << domain.stride << " voxel(s) per cell (the data range is [" << lo << ", "
+       << hi << "]; choose iso= inside it, or a finer level=)";
+    throw InputError(volume.source, os.str());
+}
+
+/// The stages both meshes share: points, repair, cells, vertices, boundary quads.
+struct Contour {
+    Domain domain;
+    openvdb::MaskTree::Ptr points;
+    CellVertices cells;
+    BoundaryQuads quads;
+};
+
+Contour runContour(const Volume& volume, const ContourOptions& options, bool hexMesh,
+                ContourReport& report)
+{
+    Contour c;
+    c.domain = makeDomain(volume, options, hexMesh);
+    c.points = materialPoints(c.domain, hexMesh ? Voxelize::All : Voxelize::Boundary);
+    report.level = options.level;
+    report.addedPoints = makeWellComposed(*c.points, c.domain);
+    if (report.addedPoints)
+        report.notes.push_back("repaired non-manifold grid-point patterns (points touching only "
+                               "along an edge or at a corner) by adding " +
+                               std::to_string(report.addedPoints) + " grid point(s)");
+    c.cells = buildCellVertices(c.domain, *c.points, hexMesh);
+    c.quads = buildBoundaryQuads(c.domain, *c.points, c.cells);
+    if (c.quads.quads.empty()) noCrossing(c.domain, volume);
+    report.boundaryCells = c.cells.boundaryCount;
+    return c;
+}
+
+} // namespace
+
+QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, ContourReport* report)
+{
+    ContourReport local;
+    ContourReport& r = report ? *report : local;
+    Contour c = runContour(volume, options, false, r);
+
+    QuadValidity valid{&c.quads};
+    r.pulledToCenter = keepValid(c.cells, valid, c.quads.quads.size());
+    if (options.project) {
+        const ProjectionResult p = projectOntoSurface(c.domain, c.cells, valid, c.quads.quads.size());
+        r.projected = p.moved;
+        r.projectionKept = p.kept;
+    }
+
+    QuadMesh mesh;
+    mesh.points = std::move(c.cells.positions);
+    mesh.quads = std::move(c.quads.quads);
+    mesh.tags = std::move(c.quads.tags);
+    mesh.surfaces = c.domain.surfaceNames;
+    return mesh;
+}
+
+HexMesh contourHexes(const Volume& volume, const ContourOptions& options, ContourReport* report)
+{
+    ContourReport local;
+    ContourReport& r = report ? *report : local;
+    Contour c = runContour(volume, options, true, r);
+    std::vector<Hex> hexes = buildHexes(c.domain, *c.points, c.cells);
+
+    HexValidity valid{&hexes};
+    r.pulledToCenter = keepValid(c.cells, valid, hexes.size());
+    if (options.project) {
+        const ProjectionResult p = projectOntoSurface(c.domain, c.cells, valid, hexes.size());
+        r.projected = p.moved;
+        r.projectionKept = p.kept;
+    }
+
+    HexMesh mesh;
+    mesh.points = std::move(c.cells.positions);
+    mesh.hexes = std::move(hexes);
+    mesh.boundary = std::move(c.quads.quads);
+    mesh.boundaryTags = std::move(c.quads.tags);
+    mesh.surfaces = c.domain.surfaceNames;
+    return mesh;
+}
+
+} // namespace vdbmesh

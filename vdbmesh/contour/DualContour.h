@@ -1,0 +1,53 @@
+/// @file DualContour.h
+/// @brief Dual contouring (METHOD.md section 2) on OpenVDB's sparse tree at octree level k
+/// (cells of 2^k voxels): an all-quad isosurface, or an all-hex mesh of the interior, the
+/// exterior up to an outer sphere, or the interval volume between two isovalues.
+///
+/// One QEF vertex per boundary cell, computed per leaf in parallel; vertex numbering follows
+/// the tree's order, so the output does not depend on the thread count. Grid-point
+/// configurations that would make the boundary non-manifold are repaired before any element
+/// is built, and boundary vertices are moved onto the isosurface without inverting elements.
+#pragma once
+
+#include "vdbmesh/core/Mesh.h"
+#include "vdbmesh/core/Volume.h"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vdbmesh {
+
+/// Which domain a hex mesh fills.
+enum class Region { Interior, Exterior, Interval };
+
+struct ContourOptions {
+    int level = 0;                      ///< octree level: cells of 2^level voxels
+    std::optional<double> iso;          ///< overrides the volume's isovalue
+    Region region = Region::Interior;   ///< hex meshes only
+    std::optional<double> iso2;         ///< Interval: the second isovalue
+    std::optional<double> sphereRadius; ///< Exterior: outer sphere radius (world units)
+    bool project = true;                ///< move boundary vertices onto the isosurface
+};
+
+/// What the contouring did, for the user.
+struct ContourReport {
+    int level = 0;
+    size_t boundaryCells = 0;
+    size_t addedPoints = 0;             ///< grid points added to repair non-manifold patterns
+    size_t projected = 0;               ///< boundary vertices moved onto the isosurface
+    size_t projectionKept = 0;          ///< moves refused (would leave the cell or invert)
+    size_t pulledToCenter = 0;          ///< QEF vertices moved toward the cell centre to stay valid
+    std::vector<std::string> notes;     ///< one line each, e.g. what was repaired
+};
+
+/// The isosurface of @a volume as outward-oriented quads. Throws InputError when the volume
+/// has no crossing at the isovalue.
+QuadMesh contourQuads(const Volume& volume, const ContourOptions& options,
+                      ContourReport* report = nullptr);
+
+/// A conforming hex mesh of the chosen region; its boundary quads are tagged by surface.
+HexMesh contourHexes(const Volume& volume, const ContourOptions& options,
+                     ContourReport* report = nullptr);
+
+} // namespace vdbmesh

@@ -1,0 +1,29 @@
+/// @file Elements.h
+/// @brief The elements of dual contouring: a quad around every sign-change edge (its four cells'
+/// vertices, counter-clockwise around the outward direction), a hex around every material point
+/// (its eight cells' vertices in canonical order).
+#pragma once
+
+#include "vdbmesh/contour/CellVertices.h"
+
+#include <vector>
+
+namespace vdbmesh {
+namespace contour {
+
+struct BoundaryQuads {
+    std::vector<Quad> quads;
+    std::vector<int> tags;      ///< the surface the edge crosses
+    std::vector<Vec3> outward;  ///< world direction the quad must face (normal of its dual plane)
+};
+
+/// Quads in the leaf order of @a points (deterministic).
+BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& points,
+                                 const CellVertices& cells);
+
+/// One hex per material point, in the leaf order of @a points (deterministic).
+std::vector<Hex> buildHexes(const Domain& domain, const openvdb::MaskTree& points,
+                            const CellVertices& cells);
+
+} // namespace contour
+} // namespace vdbmesh

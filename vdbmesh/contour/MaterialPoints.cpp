@@ -1,0 +1,254 @@
+#include "vdbmesh/contour/MaterialPoints.h"
+
+#include "vdbmesh/core/Error.h"
+
+#include <openvdb/tree/LeafManager.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace vdbmesh {
+namespace contour {
+
+namespace {
+
+using openvdb::Coord;
+using openvdb::CoordBBox;
+using FloatTree = openvdb::FloatTree;
+
+int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+int ceilDiv(int a, int b) { return -floorDiv(-a, b); }
+
+/// Coarse points whose fine position lies in the fine box @a fine.
+CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
+{
+    return CoordBBox(Coord(ceilDiv(fine.min().x(), stride), ceilDiv(fine.min().y(), stride),
+                           ceilDiv(fine.min().z(), stride)),
+                     Coord(floorDiv(fine.max().x(), stride), floorDiv(fine.max().y(), stride),
+                           floorDiv(fine.max().z(), stride)));
+}
+
+/// Per fine leaf, the coarse material points it holds (parallel; merged in leaf order).
+struct CollectLeafPoints {
+    const Domain* domain;
+    const openvdb::tree::LeafManager<const FloatTree>* leaves;
+    std::vector<std::vector<Coord>>* out;
+
+    void operator()(const tbb::blocked_range<size_t>& range) const
+    {
+        DomainSampler sampler(*domain);
+        const int s = domain->stride;
+        for (size_t n = range.begin(); n != range.end(); ++n) {
+            const auto& leaf = leaves->leaf(n);
+            const CoordBBox box = coarseBoxOf(leaf.getNodeBoundingBox(), s);
+            auto& list = (*out)[n];
+            for (auto it = box.begin(); it; ++it) {
+                if (sampler.violated(fine(*it, s)) < 0) list.push_back(*it);
+            }
+        }
+    }
+};
+
+/// Points of a box (coarse), scanned in parallel over z slabs, for domains the tree alone
+/// does not bound (the exterior up to an outer sphere).
+void collectBox(const Domain& domain, const CoordBBox& box, openvdb::MaskTree& points)
+{
+    const int nz = box.dim().z();
+    std::vector<std::vector<Coord>> slabs(size_t(std::max(nz, 0)));
+    tbb::parallel_for(tbb::blocked_range<int>(0, nz), [&](const tbb::blocked_range<int>& r) {
+        DomainSampler sampler(domain);
+        for (int k = r.begin(); k != r.end(); ++k) {
+            const int z = box.min().z() + k;
+            for (int y = box.min().y(); y <= box.max().y(); ++y)
+                for (int x = box.min().x(); x <= box.max().x(); ++x) {
+                    const Coord c(x, y, z);
+                    if (sampler.violated(fine(c, domain.stride)) < 0) slabs[k].push_back(c);
+                }
+        }
+    });
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
+    for (const auto& slab : slabs)
+        for (const Coord& c : slab) acc.setValueOn(c);
+}
+
+/// Makes the outer layer of every tile explicit, so that each point next to a non-material point
+/// is a leaf voxel (surfaces are then found by visiting leaves only).
+void voxelizeTileShells(openvdb::MaskTree& points)
+{
+    std::vector<CoordBBox> tiles;
+    for (auto it = points.cbeginValueOn(); it; ++it)
+        if (!it.isVoxelValue()) tiles.push_back(it.getBoundingBox());
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
+    for (const CoordBBox& b : tiles) {
+        const Coord lo = b.min(), hi = b.max();
+        for (int axis = 0; axis < 3; ++axis) {
+            for (int side = 0; side < 2; ++side) {
+                CoordBBox face = b;
+                const int v = side ? hi[axis] : lo[axis];
+                face.min()[axis] = v;
+                face.max()[axis] = v;
+                for (auto c = face.begin(); c; ++c) acc.setValueOn(*c);
+            }
+        }
+    }
+}
+
+} // namespace
+
+openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
+{
+    auto points = std::make_shared<openvdb::MaskTree>();
+    const FloatTree& tree = domain.grid->tree();
+    const int s = domain.stride;
+    DomainSampler sampler(domain);
+
+    bool sphereBounded = false;
+    for (const Term& t : domain.terms) sphereBounded |= t.kind == Term::Kind::Sphere;
+
+    if (sphereBounded) {
+        // Exterior: scan the sphere's coarse bounding box.
+        const Term* sphere = nullptr;
+        for (const Term& t : domain.terms)
+            if (t.kind == Term::Kind::Sphere) sphere = &t;
+        openvdb::math::BBox<Vec3> worldBox(sphere->center - Vec3(sphere->radius),
+                                           sphere->center + Vec3(sphere->radius));
+        CoordBBox fine;
+        for (int corner = 0; corner < 8; ++corner) {
+            const Vec3 w(corner & 1 ? worldBox.max().x() : worldBox.min().x(),
+                         corner & 2 ? worldBox.max().y() : worldBox.min().y(),
+                         corner & 4 ? worldBox.max().z() : worldBox.min().z());
+            const Vec3 i = domain.worldToIndex(w);
+            fine.expand(Coord(int(std::floor(i.x())), int(std::floor(i.y())), int(std::floor(i.z()))));
+            fine.expand(Coord(int(std::ceil(i.x())), int(std::ceil(i.y())), int(std::ceil(i.z()))));
+        }
+        collectBox(domain, coarseBoxOf(fine, s), *points);
+    } else {
+        // The background value stands for all space outside the tree: it must not be material.
+        bool backgroundMaterial = true;
+        for (const Term& t : domain.terms)
+            backgroundMaterial &= t.sign * (double(tree.background()) - t.iso) < 0.0;
+        if (backgroundMaterial)
+            throw InputError(domain.source,
+                             "the material side extends to infinity: the background value " +
+                                 std::to_string(tree.background()) +
+                                 " is inside (check iso= and inside=below|above)");
+
+        openvdb::tree::LeafManager<const FloatTree> leaves(tree);
+        std::vector<std::vector<Coord>> perLeaf(leaves.leafCount());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()),
+                          CollectLeafPoints{&domain, &leaves, &perLeaf});
+        openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*points);
+        for (const auto& list : perLeaf)
+            for (const Coord& c : list) acc.setValueOn(c);
+
+        // Tiles: constant regions, material or not as a whole.
+        for (auto it = tree.cbeginValueAll(); it; ++it) {
+            if (it.isVoxelValue()) continue;
+            const CoordBBox box = coarseBoxOf(it.getBoundingBox(), s);
+            if (box.empty()) continue;
+            if (sampler.violated(it.getBoundingBox().min()) < 0) points->fill(box, true, true);
+        }
+    }
+
+    if (voxelize == Voxelize::All) points->voxelizeActiveTiles();
+    else voxelizeTileShells(*points);
+    return points;
+}
+
+bool isCriticalBlock(const openvdb::tree::ValueAccessor<const openvdb::MaskTree>& acc, const Coord& c)
+{
+    bool m[8];
+    int count = 0;
+    for (int i = 0; i < 8; ++i) {
+        m[i] = acc.isValueOn(c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1));
+        count += m[i];
+    }
+    if (count == 0 || count == 8) return false;
+    // C1: a 2x2 square of the block (one of 6) holds a diagonal pair against the other diagonal.
+    static const int squares[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                      {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+    for (const auto& q : squares)
+        if (m[q[0]] == m[q[2]] && m[q[1]] == m[q[3]] && m[q[0]] != m[q[1]]) return true;
+    // C2: two opposite corners against the other six.
+    if (count == 2 || count == 6) {
+        const bool odd = count == 2;
+        for (int i = 0; i < 4; ++i)
+            if (m[i] == odd && m[7 - i] == odd) return true;
+    }
+    return false;
+}
+
+namespace {
+
+/// For each critical block found from the leaf points, the point to add: the non-material
+/// corner with the smallest material value (closest to being material).
+struct FindRepairs {
+    const Domain* domain;
+    const openvdb::tree::LeafManager<openvdb::MaskTree>* leaves;
+    const openvdb::MaskTree* points;
+    std::vector<std::vector<Coord>>* out;
+
+    void operator()(const tbb::blocked_range<size_t>& range) const
+    {
+        openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(*points);
+        DomainSampler sampler(*domain);
+        for (size_t n = range.begin(); n != range.end(); ++n) {
+            auto& list = (*out)[n];
+            for (auto it = leaves->leaf(n).cbeginValueOn(); it; ++it) {
+                const Coord p = it.getCoord();
+                for (int d = 0; d < 8; ++d) {
+                    const Coord c = p.offsetBy(-(d & 1), -((d >> 1) & 1), -((d >> 2) & 1));
+                    // Visit each block once: from its first material corner in corner order.
+                    bool first = true;
+                    for (int i = 0; i < d && first; ++i)
+                        if (acc.isValueOn(c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1))) first = false;
+                    if (!first || !isCriticalBlock(acc, c)) continue;
+                    Coord best;
+                    double bestValue = std::numeric_limits<double>::max();
+                    for (int i = 0; i < 8; ++i) {
+                        const Coord q = c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+                        if (acc.isValueOn(q)) continue;
+                        const double v = sampler.materialValue(fine(q, domain->stride));
+                        if (v < bestValue) {
+                            bestValue = v;
+                            best = q;
+                        }
+                    }
+                    list.push_back(best);
+                }
+            }
+        }
+    }
+};
+
+} // namespace
+
+size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain)
+{
+    size_t added = 0;
+    for (int pass = 0; pass < 1000; ++pass) {
+        openvdb::tree::LeafManager<openvdb::MaskTree> leaves(points);
+        std::vector<std::vector<Coord>> perLeaf(leaves.leafCount());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()),
+                          FindRepairs{&domain, &leaves, &points, &perLeaf});
+        std::vector<Coord> all;
+        for (const auto& list : perLeaf) all.insert(all.end(), list.begin(), list.end());
+        if (all.empty()) return added;
+        std::sort(all.begin(), all.end());
+        all.erase(std::unique(all.begin(), all.end()), all.end());
+        openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
+        for (const Coord& c : all)
+            if (!acc.isValueOn(c)) {
+                acc.setValueOn(c);
+                ++added;
+            }
+    }
+    throw InputError(domain.source, "could not repair the non-manifold grid-point patterns "
+                                    "(try a coarser level=)");
+}
+
+} // namespace contour
+} // namespace vdbmesh

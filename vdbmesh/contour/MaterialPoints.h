@@ -1,0 +1,32 @@
+/// @file MaterialPoints.h
+/// @brief The set of material grid points of a Domain at its octree level, as a sparse mask in
+/// coarse coordinates (coarse point c is fine point c * stride), and its repair into a
+/// well-composed set whose dual boundary is a 2-manifold.
+#pragma once
+
+#include "vdbmesh/contour/Domain.h"
+
+#include <openvdb/openvdb.h>
+
+namespace vdbmesh {
+namespace contour {
+
+/// How much of the set must be explicit voxels rather than tiles.
+enum class Voxelize {
+    Boundary, ///< only points next to non-material ones (enough for surfaces)
+    All       ///< every point (a hex is built around each)
+};
+
+/// Material points of @a domain. Throws InputError when the material is unbounded or empty.
+openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize);
+
+/// Adds grid points until no 2x2x2 block holds a critical configuration (two points touching
+/// only along an edge or at a corner, for the set or its complement). The point added is the
+/// candidate closest to material. Returns the number of points added.
+size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain);
+
+/// True when the 2x2x2 block with minimum corner @a c is a critical configuration.
+bool isCriticalBlock(const openvdb::tree::ValueAccessor<const openvdb::MaskTree>& acc, const openvdb::Coord& c);
+
+} // namespace contour
+} // namespace vdbmesh

@@ -1,0 +1,31 @@
+/// @file Qef.h
+/// @brief The quadratic error function of dual contouring: QEF[x] = sum (n_i . (x - p_i))^2,
+/// minimized by a truncated SVD around the mass point (Ju et al. 2002).
+#pragma once
+
+#include "vdbmesh/core/Mesh.h"
+
+namespace vdbmesh {
+
+struct QefSolution {
+    Vec3 point;   ///< the minimizer nearest the mass point
+    Vec3 mass;    ///< the mean of the p_i
+    int rank = 0; ///< singular values kept: 1 smooth patch, 2 sharp edge, 3 corner
+};
+
+/// Accumulates planes (p_i, n_i); n_i need not be normalized (they are, here).
+class Qef {
+public:
+    void add(const Vec3& p, const Vec3& n);
+    int count() const { return mCount; }
+    /// Solves with singular values below @a truncation times the largest set to zero.
+    QefSolution solve(double truncation = 0.1) const;
+
+private:
+    double mAtA[6] = {0, 0, 0, 0, 0, 0}; // xx xy xz yy yz zz
+    Vec3 mAtb{0.0};
+    Vec3 mSum{0.0};
+    int mCount = 0;
+};
+
+} // namespace vdbmesh

@@ -1,0 +1,62 @@
+/// @file VertexPlacement.h
+/// @brief Keeps the contoured mesh valid while its boundary vertices move: pulls QEF vertices
+/// toward their cell centres where an element would be inverted, and moves boundary vertices
+/// onto the isosurface (along the gradient, inside their cell) only where no element inverts.
+#pragma once
+
+#include "vdbmesh/contour/CellVertices.h"
+#include "vdbmesh/contour/Elements.h"
+#include "vdbmesh/core/ElementGeometry.h"
+
+#include <vector>
+
+namespace vdbmesh {
+namespace contour {
+
+/// Smallest scaled corner Jacobian an element may have and count as valid.
+constexpr double kMinValidCorner = 1e-3;
+
+struct HexValidity {
+    const std::vector<Hex>* hexes;
+    template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
+    {
+        return hexMinScaledCornerJacobian((*hexes)[e], at) > kMinValidCorner;
+    }
+    template <typename Visit> void vertices(size_t e, Visit&& visit) const
+    {
+        for (Index v : (*hexes)[e]) visit(v);
+    }
+};
+
+struct QuadValidity {
+    const BoundaryQuads* quads;
+    template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
+    {
+        return quadMinScaledCornerArea(quads->quads[e], quads->outward[e], at) > kMinValidCorner;
+    }
+    template <typename Visit> void vertices(size_t e, Visit&& visit) const
+    {
+        for (Index v : quads->quads[e]) visit(v);
+    }
+};
+
+/// Halves the distance to the cell centre of every boundary vertex of an invalid element until
+/// all are valid (at the centres all are). Returns the number of vertices moved.
+template <typename Validity>
+size_t keepValid(CellVertices& cells, const Validity& valid, size_t elementCount);
+
+struct ProjectionResult {
+    size_t moved = 0; ///< vertices now on the isosurface (within tolerance)
+    size_t kept = 0;  ///< vertices left where they were (the move left the cell or inverted)
+};
+
+/// Moves boundary vertices onto their surface by Newton steps along the gradient of the
+/// trilinear interpolant, inside their cell; moves that invert an element are undone.
+template <typename Validity>
+ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
+                                    const Validity& valid, size_t elementCount);
+
+} // namespace contour
+} // namespace vdbmesh
+
+#include "vdbmesh/contour/VertexPlacementImpl.h"

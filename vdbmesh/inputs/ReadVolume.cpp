@@ -1,0 +1,248 @@
+/// @file ReadVolume.cpp
+/// @brief Dispatch by extension to the per-format readers, and the dense-to-sparse builder
+/// they share.
+#include "vdbmesh/inputs/ReadVolume.h"
+
+#include "vdbmesh/core/Error.h"
+#include "vdbmesh/inputs/Readers.h"
+
+#include <openvdb/math/Maps.h>
+#include <openvdb/math/Transform.h>
+#include <openvdb/tools/Prune.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <iterator>
+#include <limits>
+#include <sstream>
+
+namespace vdbmesh {
+
+namespace fs = std::filesystem;
+
+std::string volumeExtension(const std::string& path)
+{
+    std::string name = fs::path(path).filename().string();
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    auto dot = name.rfind('.');
+    if (dot == std::string::npos || dot == 0) return {};
+    std::string ext = name.substr(dot);
+    if (ext == ".gz") {
+        // Keep the inner extension so ".nii.gz" is told apart from any other gzip file.
+        auto inner = name.rfind('.', dot - 1);
+        if (inner != std::string::npos && inner != 0) return name.substr(inner);
+    }
+    return ext;
+}
+
+namespace {
+
+bool isMeshExtension(const std::string& ext)
+{
+    return ext == ".obj" || ext == ".ply" || ext == ".stl" || ext == ".off";
+}
+
+bool isItkExtension(const std::string& ext)
+{
+    return ext == ".nii" || ext == ".nii.gz" || ext == ".nrrd" || ext == ".nhdr" ||
+           ext == ".mha" || ext == ".mhd";
+}
+
+bool isStdinVdb(const std::string& path) { return path == "stdin.vdb"; }
+
+void applyOverrides(Volume& volume, const ReadOptions& options)
+{
+    if (options.iso) volume.iso = *options.iso;
+    if (options.inside) volume.inside = *options.inside;
+}
+
+} // namespace
+
+bool isVolumeFile(const std::string& path)
+{
+    if (isStdinVdb(path)) return true;
+    std::error_code ec;
+    if (fs::is_directory(path, ec)) return haveItk();
+    const std::string ext = volumeExtension(path);
+    if (ext == ".vdb" || ext == ".raw" || isMeshExtension(ext)) return true;
+    return isItkExtension(ext) && haveItk();
+}
+
+Volume readVolume(const std::string& path, const ReadOptions& options)
+{
+    Volume volume;
+    if (isStdinVdb(path)) {
+        // io::Stream needs to seek nowhere, but std::cin may be a pipe whose reads are
+        // short; reading it whole first makes the parse independent of how stdin arrives.
+        std::string bytes((std::istreambuf_iterator<char>(std::cin)),
+                          std::istreambuf_iterator<char>());
+        if (bytes.empty())
+            throw InputError(path, "standard input is empty (pipe a .vdb file into it)");
+        std::istringstream in(bytes);
+        volume = readVdbStream(in, path, options);
+    } else {
+        std::error_code ec;
+        if (!fs::exists(path, ec))
+            throw InputError(path, "no such file or directory (check the path)");
+        const std::string ext = volumeExtension(path);
+        if (options.dims || ext == ".raw") {
+            volume = readRaw(path, options);
+        } else if (fs::is_directory(path, ec) || isItkExtension(ext)) {
+            volume = readItk(path, options);
+        } else if (ext == ".vdb") {
+            volume = readVdbFile(path, options);
+        } else if (isMeshExtension(ext)) {
+            volume = readTriangleMesh(path, options);
+        } else {
+            throw InputError(path, "unknown volume format '" + ext +
+                                       "' (use .vdb .nii .nii.gz .nrrd .nhdr .mha .mhd .raw "
+                                       ".obj .ply .stl .off, a DICOM directory, or give dims= "
+                                       "for raw samples)");
+        }
+    }
+    applyOverrides(volume, options);
+    return volume;
+}
+
+#ifndef VDBMESH_HAVE_ITK
+bool haveItk() { return false; }
+
+Volume readItk(const std::string& path, const ReadOptions&)
+{
+    throw InputError(path, "this build has no ITK, so it cannot read NIfTI, NRRD, MetaImage "
+                           "or DICOM (rebuild with ITK, or convert the scan to .vdb or .raw)");
+}
+#endif
+
+namespace internal {
+
+float exteriorBackground(float minValue, float maxValue, Inside inside)
+{
+    return inside == Inside::Above ? minValue : maxValue;
+}
+
+openvdb::math::Transform::Ptr axisAlignedTransform(const Vec3& spacing, const Vec3& origin)
+{
+    openvdb::math::MapBase::Ptr map;
+    if (spacing.x() == spacing.y() && spacing.y() == spacing.z())
+        map.reset(new openvdb::math::UniformScaleTranslateMap(spacing.x(), origin));
+    else
+        map.reset(new openvdb::math::ScaleTranslateMap(spacing, origin));
+    return std::make_shared<openvdb::math::Transform>(map);
+}
+
+DenseToGrid::DenseToGrid(const std::array<int, 3>& dims)
+    : mDims(dims)
+    , mMin(std::numeric_limits<float>::max())
+    , mMax(std::numeric_limits<float>::lowest())
+{
+}
+
+DenseToGrid::~DenseToGrid()
+{
+    for (auto* leaf : mLeaves) delete leaf;
+}
+
+namespace {
+
+using LeafT = openvdb::FloatTree::LeafNodeType;
+constexpr int kLeafDim = int(LeafT::DIM);
+
+/// Builds the leaves of one z-slab, one (x, y) leaf column per task; a leaf whose samples
+/// are all equal becomes a tile instead.
+struct SlabToLeaves {
+    std::array<int, 3> dims;
+    int z0, nz;
+    const float* values;
+    int columnsX;
+    std::vector<LeafT*>* leaves;               ///< one slot per column, null for a tile
+    std::vector<std::pair<bool, float>>* tile; ///< per column: constant?, value
+
+    void operator()(const tbb::blocked_range<size_t>& range) const
+    {
+        const std::int64_t nx = dims[0], ny = dims[1];
+        for (size_t c = range.begin(); c != range.end(); ++c) {
+            const int x0 = int(c % size_t(columnsX)) * kLeafDim;
+            const int y0 = int(c / size_t(columnsX)) * kLeafDim;
+            const int x1 = std::min(x0 + kLeafDim, dims[0]);
+            const int y1 = std::min(y0 + kLeafDim, dims[1]);
+            const bool full = x1 - x0 == kLeafDim && y1 - y0 == kLeafDim && nz == kLeafDim;
+            const float first = values[x0 + nx * y0];
+            bool constant = full;
+            for (int z = 0; z < nz && constant; ++z)
+                for (int y = y0; y < y1 && constant; ++y)
+                    for (int x = x0; x < x1; ++x)
+                        if (values[x + nx * (y + ny * z)] != first) { constant = false; break; }
+            if (constant) {
+                (*tile)[c] = {true, first};
+                continue;
+            }
+            auto* leaf = new LeafT(openvdb::Coord(x0, y0, z0), 0.0f, false);
+            for (int z = 0; z < nz; ++z)
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x)
+                        leaf->setValueOn(openvdb::Coord(x, y, z0 + z),
+                                         values[x + nx * (y + ny * z)]);
+            (*leaves)[c] = leaf;
+        }
+    }
+};
+
+} // namespace
+
+std::int64_t DenseToGrid::addSlab(int z0, int nz, const float* values)
+{
+    const std::int64_t count = std::int64_t(mDims[0]) * mDims[1] * nz;
+    const std::int64_t base = std::int64_t(mDims[0]) * mDims[1] * z0;
+    float lo = mMin, hi = mMax;
+    for (std::int64_t i = 0; i < count; ++i) {
+        const float v = values[i];
+        if (!std::isfinite(v)) return base + i;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    mMin = lo;
+    mMax = hi;
+
+    const int columnsX = (mDims[0] + kLeafDim - 1) / kLeafDim;
+    const int columnsY = (mDims[1] + kLeafDim - 1) / kLeafDim;
+    const size_t columns = size_t(columnsX) * size_t(columnsY);
+    std::vector<LeafT*> leaves(columns, nullptr);
+    std::vector<std::pair<bool, float>> tiles(columns, {false, 0.0f});
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, columns),
+                      SlabToLeaves{mDims, z0, nz, values, columnsX, &leaves, &tiles});
+    for (size_t c = 0; c < columns; ++c) {
+        if (leaves[c]) {
+            mLeaves.push_back(leaves[c]);
+        } else if (tiles[c].first) {
+            const int x0 = int(c % size_t(columnsX)) * kLeafDim;
+            const int y0 = int(c / size_t(columnsX)) * kLeafDim;
+            mTiles.emplace_back(openvdb::Coord(x0, y0, z0), tiles[c].second);
+        }
+    }
+    return -1;
+}
+
+openvdb::FloatGrid::Ptr DenseToGrid::finish(float background)
+{
+    auto tree = std::make_shared<openvdb::FloatTree>(background);
+    for (auto* leaf : mLeaves) {
+        // Voxels of a border leaf that lie outside the sampled box read as background.
+        for (auto it = leaf->beginValueOff(); it; ++it) it.setValue(background);
+        tree->addLeaf(leaf);
+    }
+    mLeaves.clear();
+    for (const auto& [origin, value] : mTiles) tree->addTile(1, origin, value, true);
+    mTiles.clear();
+    openvdb::tools::prune(*tree);
+    return openvdb::FloatGrid::create(tree);
+}
+
+} // namespace internal
+} // namespace vdbmesh

@@ -1,0 +1,48 @@
+/// @file ReadVolume.h
+/// @brief Reads any supported volume file into a Volume (an OpenVDB FloatGrid whose transform
+/// holds voxel spacing and origin, with isovalue and material side).
+///
+/// By extension:
+/// - `.vdb` (and `stdin.vdb` for standard input): grid `grid=NAME`, default the first float grid;
+///   level sets (iso 0, inside below) and fog/scalar grids (inside above, no default iso).
+/// - `.nii`, `.nii.gz`, `.nrrd`, `.nhdr`, `.mha`, `.mhd`, a directory (DICOM series): through ITK.
+/// - `.raw`, or any file given `dims=`: raw samples (`type=`, `spacing=`, `endian=`, `offset=`).
+/// - `.obj`, `.ply`, `.stl`, `.off`: triangle meshes turned into a narrow-band level set with
+///   openvdb::tools::meshToLevelSet (`voxel=` size or `dim=` voxels along the longest axis).
+/// Every problem throws InputError("FILE", "what is wrong (what to do)").
+#pragma once
+
+#include "vdbmesh/core/Volume.h"
+#include "vdbmesh/core/Mesh.h"
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string>
+
+namespace vdbmesh {
+
+struct ReadOptions {
+    std::string grid;                   ///< .vdb: grid name; empty = first float grid
+    std::optional<double> iso;          ///< overrides the default isovalue
+    std::optional<Inside> inside;       ///< overrides the default material side
+    // Raw volumes (also any file when dims is given)
+    std::optional<std::array<int, 3>> dims; ///< samples along x, y, z
+    std::string type = "uint8";         ///< int8 uint8 int16 uint16 int32 uint32 float32 float64
+    std::optional<Vec3> spacing;        ///< world size of a voxel (raw; overrides others)
+    std::optional<Vec3> origin;         ///< world position of sample (0,0,0)
+    std::string endian = "little";      ///< little | big
+    std::size_t offset = 0;             ///< header bytes to skip
+    // Triangle meshes
+    std::optional<double> voxel;        ///< voxel size in mesh units
+    std::optional<int> dim;             ///< or: voxels along the longest bounding-box axis
+    double halfWidth = 3.0;             ///< narrow-band half width in voxels
+};
+
+/// Reads @a path (see the file comment for formats). Throws InputError.
+Volume readVolume(const std::string& path, const ReadOptions& options = {});
+
+/// True when the extension (or a directory) is a volume format this build can read.
+bool isVolumeFile(const std::string& path);
+
+} // namespace vdbmesh
