@@ -32,6 +32,9 @@ function(vdbmesh_stage name)
   if(itk_sources)
     list(REMOVE_ITEM sources ${itk_sources})
   endif()
+  if(NOT sources)
+    return() # a stage folder with no sources yet
+  endif()
   add_library(vdbmesh_${name} ${sources})
   target_include_directories(vdbmesh_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:include>)
@@ -45,6 +48,8 @@ vdbmesh_stage(inputs vdbmesh_core)
 vdbmesh_stage(outputs vdbmesh_core ZLIB::ZLIB)
 vdbmesh_stage(quality vdbmesh_core)
 vdbmesh_stage(contour vdbmesh_core)
+vdbmesh_stage(refine vdbmesh_contour)
+vdbmesh_stage(smooth vdbmesh_contour vdbmesh_quality)
 
 if(VDBMESH_WITH_ITK)
   find_package(ITK QUIET COMPONENTS ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOGDCM ITKIORAW)

@@ -6,6 +6,7 @@ file(GLOB support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/
 add_library(vdbmesh_test_support STATIC ${support_sources})
 target_include_directories(vdbmesh_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vdbmesh_test_support PUBLIC vdbmesh GTest::gtest)
+target_compile_definitions(vdbmesh_test_support PRIVATE VDBMESH_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
 # One test program per stage folder: tests/<stage>/*.cpp -> test_<stage>.
 file(GLOB stage_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)

@@ -206,3 +206,43 @@ TEST(DualContour, NoCrossingIsAnInputError)
     o.iso = 5.0; // beyond the band: everything inside
     EXPECT_THROW(contourQuads(s.volume, o), std::exception);
 }
+
+namespace {
+/// A grid whose material voxels (value -1, background +1) are exactly @a inside.
+Volume voxelVolume(const std::vector<openvdb::Coord>& inside)
+{
+    auto grid = openvdb::FloatGrid::create(1.0f);
+    auto acc = grid->getAccessor();
+    for (const auto& c : inside) acc.setValue(c, -1.0f);
+    // Give the neighbours explicit values so the field is defined around them.
+    Volume v;
+    v.grid = grid;
+    v.iso = 0.0;
+    v.source = "voxels";
+    return v;
+}
+} // namespace
+
+TEST(DualContour, EdgeAndCornerContactsAreRepaired)
+{
+    using openvdb::Coord;
+    const std::vector<std::vector<Coord>> cases = {
+        {Coord(0, 0, 0), Coord(1, 1, 0)},                 // touching along an edge
+        {Coord(0, 0, 0), Coord(1, 1, 1)},                 // touching at a corner
+        {Coord(0, 0, 0), Coord(1, 0, 0), Coord(1, 1, 0), Coord(0, 1, 0), Coord(0, 0, 1),
+         Coord(1, 1, 1)},                                 // complement touching at a corner
+        {Coord(0, 0, 0), Coord(2, 0, 0), Coord(1, 1, 0), Coord(0, 2, 0), Coord(2, 2, 0)}, // checkerboard
+    };
+    for (const auto& material : cases) {
+        const Volume v = voxelVolume(material);
+        ContourReport report;
+        const HexMesh mesh = contourHexes(v, ContourOptions{}, &report);
+        EXPECT_GT(report.addedPoints, 0u);
+        EXPECT_FALSE(report.notes.empty());
+        expectValidHexMesh(mesh);
+        const test::SurfaceCheck c = test::checkSurface(mesh.boundary);
+        EXPECT_TRUE(c.manifold) << c.problem;
+        const QuadMesh quads = contourQuads(v, ContourOptions{});
+        EXPECT_TRUE(test::checkSurface(quads.quads).manifold);
+    }
+}

@@ -57,6 +57,20 @@ Contour runContour(const Volume& volume, const ContourOptions& options, bool hex
     return c;
 }
 
+/// Per-vertex arrays later stages need: which surface a boundary vertex lies on (-1 inside) and
+/// its QEF rank (1 smooth patch, 2 sharp edge, 3 corner; 0 inside).
+std::vector<DataArray> vertexArrays(const CellVertices& cells)
+{
+    DataArray surface{"surface", 1, {}}, rank{"feature_rank", 1, {}};
+    surface.values.reserve(cells.tag.size());
+    rank.values.reserve(cells.rank.size());
+    for (size_t v = 0; v < cells.tag.size(); ++v) {
+        surface.values.push_back(cells.boundary[v] ? cells.tag[v] : -1);
+        rank.values.push_back(cells.boundary[v] ? cells.rank[v] : 0);
+    }
+    return {surface, rank};
+}
+
 } // namespace
 
 QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, ContourReport* report)
@@ -74,6 +88,7 @@ QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, Conto
     }
 
     QuadMesh mesh;
+    mesh.pointData = vertexArrays(c.cells);
     mesh.points = std::move(c.cells.positions);
     mesh.quads = std::move(c.quads.quads);
     mesh.tags = std::move(c.quads.tags);
@@ -97,6 +112,7 @@ HexMesh contourHexes(const Volume& volume, const ContourOptions& options, Contou
     }
 
     HexMesh mesh;
+    mesh.pointData = vertexArrays(c.cells);
     mesh.points = std::move(c.cells.positions);
     mesh.hexes = std::move(hexes);
     mesh.boundary = std::move(c.quads.quads);

@@ -41,6 +41,10 @@ struct ContourReport {
     std::vector<std::string> notes;     ///< one line each, e.g. what was repaired
 };
 
+/// Both meshes carry two point arrays: "surface" (the tag of the surface a boundary vertex lies
+/// on, -1 for interior vertices) and "feature_rank" (the QEF rank of a boundary vertex: 1 on a
+/// smooth patch, 2 on a sharp edge, 3 at a corner; 0 inside).
+
 /// The isosurface of @a volume as outward-oriented quads. Throws InputError when the volume
 /// has no crossing at the isovalue.
 QuadMesh contourQuads(const Volume& volume, const ContourOptions& options,

@@ -1,0 +1,94 @@
+// Benchmark: dual contouring against OpenVDB's own tools::volumeToMesh on the same grid, in the
+// same process, with 1 and with all threads. Prints elements, seconds, elements per second and
+// the ratios. Usage: bench_contour [radius_in_voxels ...]   (default 100 200)
+#include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/inputs/Samples.h"
+
+#include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <string>
+#include <vector>
+
+using namespace vdbmesh;
+
+namespace {
+
+/// Best of @a repeats wall-clock runs, in seconds.
+double timeIt(const std::function<void()>& f, int repeats = 3)
+{
+    double best = 1e300;
+    for (int r = 0; r < repeats; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        f();
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return best;
+}
+
+struct Row {
+    std::string what;
+    int threads;
+    size_t elements;
+    double seconds;
+};
+
+void print(const Row& r, double reference)
+{
+    std::printf("%-28s %3d %12zu %10.4f %14.0f %8.2f\n", r.what.c_str(), r.threads, r.elements,
+                r.seconds, double(r.elements) / r.seconds, reference > 0 ? r.seconds / reference : 0.0);
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    openvdb::initialize();
+    std::vector<double> radii;
+    for (int i = 1; i < argc; ++i) radii.push_back(std::atof(argv[i]));
+    if (radii.empty()) radii = {100, 200};
+    const int all = tbb::info::default_concurrency();
+
+    for (double radius : radii) {
+        // A level-set sphere made by OpenVDB itself, voxel size 1.
+        openvdb::FloatGrid::Ptr grid =
+            openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
+        Volume volume;
+        volume.grid = grid;
+        volume.iso = 0.0;
+        volume.source = "sphere";
+        std::printf("\nsphere radius %.0f voxels, %llu active voxels, %d hardware threads\n", radius,
+                    (unsigned long long)grid->activeVoxelCount(), all);
+        std::printf("%-28s %3s %12s %10s %14s %8s\n", "stage", "thr", "elements", "seconds",
+                    "elements/s", "ratio");
+        for (int threads : {1, all}) {
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+            std::vector<openvdb::Vec3s> points;
+            std::vector<openvdb::Vec3I> triangles;
+            std::vector<openvdb::Vec4I> quads;
+            const double ref = timeIt([&] {
+                openvdb::tools::volumeToMesh(*grid, points, triangles, quads, 0.0, 0.0);
+            });
+            const Row vdb{"openvdb volumeToMesh", threads, quads.size() + triangles.size(), ref};
+            print(vdb, ref);
+            size_t n = 0;
+            const double quadTime = timeIt([&] { n = contourQuads(volume, ContourOptions{}).quads.size(); });
+            print(Row{"vdbmesh -quad level=0", threads, n, quadTime}, ref);
+            for (int level = 0; level <= 2; ++level) {
+                ContourOptions o;
+                o.level = level;
+                const double t = timeIt([&] { n = contourHexes(volume, o).hexes.size(); }, level == 0 ? 1 : 3);
+                print(Row{"vdbmesh -hex level=" + std::to_string(level), threads, n, t}, ref);
+            }
+        }
+    }
+    std::printf("\nratio = seconds / volumeToMesh seconds at the same thread count\n");
+    return 0;
+}
