@@ -72,7 +72,6 @@ struct PlaceVertices {
                 it.setValue(openvdb::Index32(v));
                 const Vec3 centre = domain->indexToWorld((c.asVec3d() + Vec3(0.5)) * double(s));
                 out->cell[v] = c;
-                out->centers[v] = centre;
                 out->boundary[v] = boundary;
                 out->positions[v] = centre;
                 if (boundary) placeBoundaryVertex(sampler, acc, c, v, centre);
@@ -95,7 +94,7 @@ struct PlaceVertices {
                 const Coord from = fine(ma ? a : b, s), to = fine(ma ? b : a, s);
                 const int term = std::max(0, sampler.violated(to));
                 const Vec3 crossing = edgeCrossing(sampler, term, from, to, s);
-                Vec3 normal = sampler.worldGradient(term, crossing);
+                Vec3 normal = sampler.worldGradientNear(term, crossing);
                 if (!(normal.length() > 1e-12))
                     normal = domain->indexToWorld(to.asVec3d()) - domain->indexToWorld(from.asVec3d());
                 normal.normalize();
@@ -146,10 +145,10 @@ Vec3 edgeCrossing(const DomainSampler& sampler, int term, const Coord& from, con
 }
 
 CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& points,
-                               bool withInterior)
+                               const openvdb::MaskTree& seeds, bool withInterior)
 {
     CellVertices out;
-    out.index = std::make_shared<openvdb::UInt32Tree>(points, kNone, 1u, openvdb::TopologyCopy());
+    out.index = std::make_shared<openvdb::UInt32Tree>(seeds, kNone, 1u, openvdb::TopologyCopy());
     // Cell c has corners c + {0,1}^3: every cell touching a material point is within one of it.
     openvdb::tools::dilateActiveValues(*out.index, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
                                        openvdb::tools::IGNORE_TILES);
@@ -161,7 +160,7 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
     for (size_t n = 0; n < leafCount; ++n) offsets[n + 1] = offsets[n] + counts[n];
     const size_t total = offsets[leafCount];
     out.positions.resize(total);
-    out.centers.resize(total);
+    out.stride = domain.stride;
     out.cell.resize(total);
     out.boundary.resize(total);
     out.tag.assign(total, -1);

@@ -15,18 +15,26 @@ namespace contour {
 struct CellVertices {
     openvdb::UInt32Tree::Ptr index;   ///< coarse cell (min corner) -> vertex index
     std::vector<Vec3> positions;      ///< world space
-    std::vector<Vec3> centers;        ///< world-space cell centres (always a valid position)
     std::vector<openvdb::Coord> cell; ///< per vertex: its coarse cell
     std::vector<char> boundary;       ///< per vertex: 1 for a boundary cell
     std::vector<signed char> tag;     ///< per boundary vertex: the surface most of its edges cross
     std::vector<signed char> rank;    ///< per boundary vertex: QEF rank (1 smooth, 2 edge, 3 corner)
     size_t boundaryCount = 0;
+    int stride = 1;
+
+    /// World-space centre of vertex @a v's cell: a position where every element is valid.
+    Vec3 center(const Domain& domain, size_t v) const
+    {
+        return domain.indexToWorld((cell[v].asVec3d() + Vec3(0.5)) * double(stride));
+    }
 };
 
 /// Cells with 1..7 material corners (boundary) and, when @a withInterior, 8 (interior).
+/// The cells searched are those within one of @a seeds: the surface points when only boundary
+/// cells are wanted, all material points otherwise.
 /// Vertex numbering follows the tree's leaf order, independent of the thread count.
 CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& points,
-                               bool withInterior);
+                               const openvdb::MaskTree& seeds, bool withInterior);
 
 /// Where the edge from material fine point @a from to non-material fine point @a to crosses
 /// surface @a term (fine index space), found on the finest grid along the edge.

@@ -107,6 +107,28 @@ public:
         return (mDomain.inverseTranspose * g) * t.sign;
     }
 
+    /// World-space gradient of g_j near a point on a grid edge: central differences at the
+    /// two grid points of the edge, blended linearly (12 samples instead of 48).
+    Vec3 worldGradientNear(int term, const Vec3& fineIndex) const
+    {
+        const Term& t = mDomain.terms[term];
+        if (t.kind == Term::Kind::Sphere) return worldGradient(term, fineIndex);
+        const openvdb::Coord lo = openvdb::Coord::floor(fineIndex);
+        int axis = 0;
+        double w = 0;
+        for (int a = 0; a < 3; ++a) {
+            const double f = fineIndex[a] - lo[a];
+            if (f > w) {
+                w = f;
+                axis = a;
+            }
+        }
+        openvdb::Coord hi = lo;
+        hi[axis] += 1;
+        const Vec3 g = centralDifference(lo) * (1.0 - w) + centralDifference(hi) * w;
+        return (mDomain.inverseTranspose * g) * t.sign;
+    }
+
     /// -1 when the fine point is material, else the first violated term.
     int violated(const openvdb::Coord& fine) const
     {
@@ -124,6 +146,18 @@ public:
     }
 
 private:
+    Vec3 centralDifference(const openvdb::Coord& c) const
+    {
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            openvdb::Coord lo = c, hi = c;
+            lo[a] -= 1;
+            hi[a] += 1;
+            g[a] = 0.5 * (double(mAccessor.getValue(hi)) - double(mAccessor.getValue(lo)));
+        }
+        return g;
+    }
+
     const Domain& mDomain;
     openvdb::FloatGrid::ConstAccessor mAccessor;
 };

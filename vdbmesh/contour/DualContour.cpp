@@ -34,6 +34,7 @@ void noCrossing(const Domain& domain, const Volume& volume)
 struct Contour {
     Domain domain;
     openvdb::MaskTree::Ptr points;
+    openvdb::MaskTree::Ptr surface; ///< points with a non-material face neighbour
     CellVertices cells;
     BoundaryQuads quads;
 };
@@ -50,8 +51,9 @@ Contour runContour(const Volume& volume, const ContourOptions& options, bool hex
         report.notes.push_back("repaired non-manifold grid-point patterns (points touching only "
                                "along an edge or at a corner) by adding " +
                                std::to_string(report.addedPoints) + " grid point(s)");
-    c.cells = buildCellVertices(c.domain, *c.points, hexMesh);
-    c.quads = buildBoundaryQuads(c.domain, *c.points, c.cells);
+    c.surface = surfacePoints(*c.points);
+    c.cells = buildCellVertices(c.domain, *c.points, hexMesh ? *c.points : *c.surface, hexMesh);
+    c.quads = buildBoundaryQuads(c.domain, *c.points, *c.surface, c.cells);
     if (c.quads.quads.empty()) noCrossing(c.domain, volume);
     report.boundaryCells = c.cells.boundaryCount;
     return c;
@@ -80,7 +82,7 @@ QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, Conto
     Contour c = runContour(volume, options, false, r);
 
     QuadValidity valid{&c.quads};
-    r.pulledToCenter = keepValid(c.cells, valid, c.quads.quads.size());
+    r.pulledToCenter = keepValid(c.domain, c.cells, valid, c.quads.quads.size());
     if (options.project) {
         const ProjectionResult p = projectOntoSurface(c.domain, c.cells, valid, c.quads.quads.size());
         r.projected = p.moved;
@@ -104,7 +106,7 @@ HexMesh contourHexes(const Volume& volume, const ContourOptions& options, Contou
     std::vector<Hex> hexes = buildHexes(c.domain, *c.points, c.cells);
 
     HexValidity valid{&hexes};
-    r.pulledToCenter = keepValid(c.cells, valid, hexes.size());
+    r.pulledToCenter = keepValid(c.domain, c.cells, valid, hexes.size());
     if (options.project) {
         const ProjectionResult p = projectOntoSurface(c.domain, c.cells, valid, hexes.size());
         r.projected = p.moved;

@@ -37,7 +37,7 @@ const Coord kAxis[3] = {Coord(1, 0, 0), Coord(0, 1, 0), Coord(0, 0, 1)};
 } // namespace
 
 BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& points,
-                                 const CellVertices& cells)
+                                 const openvdb::MaskTree& surface, const CellVertices& cells)
 {
     BoundaryQuads out;
     auto count = [&](const openvdb::MaskTree::LeafNodeType& leaf) {
@@ -78,7 +78,7 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
             }
         }
     };
-    perLeafInOrder(points, count, allocate, fill);
+    perLeafInOrder(surface, count, allocate, fill);
     return out;
 }
 

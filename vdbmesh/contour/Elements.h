@@ -17,9 +17,10 @@ struct BoundaryQuads {
     std::vector<Vec3> outward;  ///< world direction the quad must face (normal of its dual plane)
 };
 
-/// Quads in the leaf order of @a points (deterministic).
+/// Quads around the sign-change edges of the @a surface points (see surfacePoints), in its
+/// leaf order (deterministic).
 BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& points,
-                                 const CellVertices& cells);
+                                 const openvdb::MaskTree& surface, const CellVertices& cells);
 
 /// One hex per material point, in the leaf order of @a points (deterministic).
 std::vector<Hex> buildHexes(const Domain& domain, const openvdb::MaskTree& points,

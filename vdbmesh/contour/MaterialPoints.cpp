@@ -2,6 +2,7 @@
 
 #include "vdbmesh/core/Error.h"
 
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_for.h>
@@ -74,26 +75,32 @@ void collectBox(const Domain& domain, const CoordBBox& box, openvdb::MaskTree& p
         for (const Coord& c : slab) acc.setValueOn(c);
 }
 
-/// Makes the outer layer of every tile explicit, so that each point next to a non-material point
-/// is a leaf voxel (surfaces are then found by visiting leaves only).
-void voxelizeTileShells(openvdb::MaskTree& points)
+/// Makes explicit (leaf voxels) the tile points that touch a non-material point (26-neighbours),
+/// so that every point next to the boundary is a leaf voxel and surfaces are found by visiting
+/// leaves only. Costs the tiles' surface, not their volume.
+void voxelizeTileBorders(openvdb::MaskTree& points)
 {
     std::vector<CoordBBox> tiles;
     for (auto it = points.cbeginValueOn(); it; ++it)
         if (!it.isVoxelValue()) tiles.push_back(it.getBoundingBox());
-    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
-    for (const CoordBBox& b : tiles) {
-        const Coord lo = b.min(), hi = b.max();
-        for (int axis = 0; axis < 3; ++axis) {
-            for (int side = 0; side < 2; ++side) {
-                CoordBBox face = b;
-                const int v = side ? hi[axis] : lo[axis];
-                face.min()[axis] = v;
-                face.max()[axis] = v;
-                for (auto c = face.begin(); c; ++c) acc.setValueOn(*c);
+    std::vector<Coord> touch;
+    {
+        openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(points);
+        for (const CoordBBox& b : tiles) {
+            CoordBBox shell = b;
+            shell.expand(1);
+            for (auto it = shell.begin(); it; ++it) {
+                const Coord q = *it;
+                if (b.isInside(q) || acc.isValueOn(q)) continue;
+                // q is outside: every tile point within one of it touches it.
+                CoordBBox near(q.offsetBy(-1), q.offsetBy(1));
+                near.intersect(b);
+                for (auto n = near.begin(); n; ++n) touch.push_back(*n);
             }
         }
     }
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
+    for (const Coord& c : touch) acc.setValueOn(c);
 }
 
 } // namespace
@@ -154,8 +161,17 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
     }
 
     if (voxelize == Voxelize::All) points->voxelizeActiveTiles();
-    else voxelizeTileShells(*points);
+    else voxelizeTileBorders(*points);
     return points;
+}
+
+openvdb::MaskTree::Ptr surfacePoints(const openvdb::MaskTree& points)
+{
+    auto interior = std::make_shared<openvdb::MaskTree>(points);
+    openvdb::tools::erodeActiveValues(*interior, 1, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
+    auto surface = std::make_shared<openvdb::MaskTree>(points);
+    surface->topologyDifference(*interior);
+    return surface;
 }
 
 bool isCriticalBlock(const openvdb::tree::ValueAccessor<const openvdb::MaskTree>& acc, const Coord& c)
@@ -230,7 +246,9 @@ size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain)
 {
     size_t added = 0;
     for (int pass = 0; pass < 1000; ++pass) {
-        openvdb::tree::LeafManager<openvdb::MaskTree> leaves(points);
+        // Every mixed block holds a material point with a non-material face neighbour.
+        openvdb::MaskTree::Ptr surface = surfacePoints(points);
+        openvdb::tree::LeafManager<openvdb::MaskTree> leaves(*surface);
         std::vector<std::vector<Coord>> perLeaf(leaves.leafCount());
         tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()),
                           FindRepairs{&domain, &leaves, &points, &perLeaf});

@@ -20,6 +20,10 @@ enum class Voxelize {
 /// Material points of @a domain. Throws InputError when the material is unbounded or empty.
 openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize);
 
+/// The material points with a non-material face neighbour (leaf voxels only). Every sign-change
+/// edge starts at one of them, and every cell with mixed corners has one as a corner.
+openvdb::MaskTree::Ptr surfacePoints(const openvdb::MaskTree& points);
+
 /// Adds grid points until no 2x2x2 block holds a critical configuration (two points touching
 /// only along an edge or at a corner, for the set or its complement). The point added is the
 /// candidate closest to material. Returns the number of points added.

@@ -27,7 +27,8 @@ QefSolution Qef::solve(double truncation) const
     const Eigen::Vector3d m(s.mass.x(), s.mass.y(), s.mass.z());
     const Eigen::Vector3d r = Eigen::Vector3d(mAtb.x(), mAtb.y(), mAtb.z()) - A * m;
     // A is symmetric positive semi-definite: its eigen-decomposition is its SVD.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(A);
     const Eigen::Vector3d sigma = eig.eigenvalues();
     const double largest = sigma.cwiseAbs().maxCoeff();
     Eigen::Vector3d x = Eigen::Vector3d::Zero();

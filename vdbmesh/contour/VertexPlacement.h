@@ -43,7 +43,7 @@ struct QuadValidity {
 /// Halves the distance to the cell centre of every boundary vertex of an invalid element until
 /// all are valid (at the centres all are). Returns the number of vertices moved.
 template <typename Validity>
-size_t keepValid(CellVertices& cells, const Validity& valid, size_t elementCount);
+size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid, size_t elementCount);
 
 struct ProjectionResult {
     size_t moved = 0; ///< vertices now on the isosurface (within tolerance)

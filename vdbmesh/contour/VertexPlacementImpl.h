@@ -38,7 +38,7 @@ size_t markInvalid(const CellVertices& cells, const Validity& valid, size_t elem
 } // namespace internal
 
 template <typename Validity>
-size_t keepValid(CellVertices& cells, const Validity& valid, size_t elementCount)
+size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid, size_t elementCount)
 {
     const size_t n = cells.positions.size();
     std::vector<std::atomic<unsigned char>> marks(n);
@@ -51,7 +51,7 @@ size_t keepValid(CellVertices& cells, const Validity& valid, size_t elementCount
             for (size_t v = r.begin(); v != r.end(); ++v) {
                 if (!marks[v].load(std::memory_order_relaxed)) continue;
                 moved[v] = 1;
-                const Vec3& c = cells.centers[v];
+                const Vec3 c = cells.center(domain, v);
                 cells.positions[v] = pass == kHalvings ? c : c + 0.5 * (cells.positions[v] - c);
             }
         });
@@ -66,13 +66,19 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
                                     const Validity& valid, size_t elementCount)
 {
     const size_t n = cells.positions.size();
-    const std::vector<Vec3> before = cells.positions;
+    // Positions before the move, of boundary vertices only (interior ones do not move).
+    std::vector<Index> boundary;
+    for (size_t v = 0; v < n; ++v)
+        if (cells.boundary[v]) boundary.push_back(Index(v));
+    std::vector<Vec3> before(boundary.size());
+    for (size_t i = 0; i < boundary.size(); ++i) before[i] = cells.positions[boundary[i]];
     const double s = domain.stride;
     std::vector<char> onSurface(n, 0);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
         DomainSampler sampler(domain);
-        for (size_t v = r.begin(); v != r.end(); ++v) {
-            if (!cells.boundary[v] || cells.tag[v] < 0) continue;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            const Index v = boundary[i];
+            if (cells.tag[v] < 0) continue;
             const int term = cells.tag[v];
             const Vec3 lo = cells.cell[v].asVec3d() * s, hi = lo + Vec3(s);
             Vec3 x = cells.positions[v];
@@ -87,9 +93,9 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
                 x -= grad * (g / g2);
                 g = sampler.value(term, domain.worldToIndex(x));
             }
-            const Vec3 i = domain.worldToIndex(x);
-            const bool inside = i.x() >= lo.x() && i.y() >= lo.y() && i.z() >= lo.z() &&
-                                i.x() <= hi.x() && i.y() <= hi.y() && i.z() <= hi.z();
+            const Vec3 at = domain.worldToIndex(x);
+            const bool inside = at.x() >= lo.x() && at.y() >= lo.y() && at.z() >= lo.z() &&
+                                at.x() <= hi.x() && at.y() <= hi.y() && at.z() <= hi.z();
             if (inside && std::isfinite(g) && std::abs(g) <= g0) {
                 cells.positions[v] = x;
                 onSurface[v] = std::abs(g) <= tolerance;
@@ -103,9 +109,10 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
     for (;;) {
         for (auto& m : marks) m.store(0, std::memory_order_relaxed);
         if (internal::markInvalid(cells, valid, elementCount, marks) == 0) break;
-        for (size_t v = 0; v < n; ++v) {
+        for (size_t i = 0; i < boundary.size(); ++i) {
+            const Index v = boundary[i];
             if (!marks[v].load(std::memory_order_relaxed)) continue;
-            cells.positions[v] = before[v];
+            cells.positions[v] = before[i];
             reverted[v] = 1;
         }
     }
