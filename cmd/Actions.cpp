@@ -22,7 +22,13 @@ OptionSpec vdbOption() { return opt("vdb", T::Int, "0", "volume to use, by age (
 OptionSpec geoOption() { return opt("geo", T::Int, "0", "mesh to use, by age (0 = newest)"); }
 OptionSpec levelOption()
 {
-    return opt("level", T::Int, "0", "octree level: cells of 2^level voxels");
+    return opt("level", T::String, "0",
+               "octree level: cells of 2^level voxels, or auto (the coarsest level with the "
+               "finest level's topology)");
+}
+OptionSpec maxLevelOption()
+{
+    return opt("maxlevel", T::Int, "6", "level=auto: the coarsest level to consider");
 }
 OptionSpec isoOption() { return opt("iso", T::Double, "", "isovalue (default: the volume's)"); }
 OptionSpec projectOption()
@@ -71,9 +77,9 @@ std::vector<ActionSpec> makeActions()
          sampleOptions({radius, opt("separation", T::Double, "1.2", "distance between centres")}),
          ""},
         {{"quad"}, "Dual-contour a volume into an all-quad surface mesh (pushed on the mesh stack)",
-         {levelOption(), isoOption(), vdbOption(), projectOption()}, ""},
+         {levelOption(), maxLevelOption(), isoOption(), vdbOption(), projectOption()}, ""},
         {{"hex"}, "Dual-contour a volume into an all-hex volume mesh (pushed on the mesh stack)",
-         {levelOption(), isoOption(),
+         {levelOption(), maxLevelOption(), isoOption(),
           opt("region", T::Choice, "interior", "what to fill: material, outside up to a sphere, "
                                                "or between iso and iso2",
               {"interior", "exterior", "interval"}),

@@ -208,8 +208,22 @@ namespace {
 ContourOptions contourOptions(const ParsedAction& a)
 {
     ContourOptions o;
-    o.level = a.getInt("level");
-    if (o.level < 0) throw UsageError("-" + a.name() + ": level=" + a.getString("level") + ": must be 0 or more");
+    const std::string level = a.getString("level");
+    if (level == "auto") {
+        o.autoLevel = true;
+    } else {
+        size_t used = 0;
+        try {
+            o.level = std::stoi(level, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used != level.size() || o.level < 0 || o.level > 12)
+            throw UsageError("-" + a.name() + ": level=" + level + ": expected auto or a whole number from 0 to 12");
+    }
+    o.maxLevel = a.getInt("maxlevel");
+    if (o.maxLevel < 0 || o.maxLevel > 12)
+        throw UsageError("-" + a.name() + ": maxlevel=" + a.getString("maxlevel") + ": expected 0 to 12");
     o.iso = a.optDouble("iso");
     o.project = a.getBool("project");
     return o;
@@ -221,7 +235,7 @@ void Tool::reportContour(const ContourReport& report)
 {
     // Repairs change the topology the user asked for, so they are always reported.
     for (const auto& note : report.notes) {
-        if (mVerbose || mentionsRepair(note)) mNotes.push_back(note);
+        if (mVerbose || mentionsRepair(note) || note.rfind("level=auto", 0) == 0) mNotes.push_back(note);
     }
     if (mVerbose) {
         std::ostringstream line;

@@ -117,14 +117,15 @@ TEST(CliValues, DefaultsAndGivenValuesAreTyped)
     EXPECT_EQ(a[0].getDouble("voxel"), 0.05); // the table's default
     EXPECT_FALSE(a[0].isSet("voxel"));
     EXPECT_FALSE(a[1].getBool("project"));
-    EXPECT_EQ(a[1].getInt("level"), 0);
+    EXPECT_EQ(a[1].getString("level"), "0");
+    EXPECT_EQ(a[1].getInt("maxlevel"), 6);
     EXPECT_FALSE(a[1].optDouble("iso").has_value());
 }
 
 TEST(CliValues, MalformedValuesNameActionOptionAndType)
 {
-    EXPECT_EQ(usageError({"-sphere", "-quad", "level=abc"}), "-quad: level=abc: expected an integer");
-    EXPECT_EQ(usageError({"-sphere", "-quad", "level=1.5"}), "-quad: level=1.5: expected an integer");
+    EXPECT_EQ(usageError({"-sphere", "-quad", "maxlevel=abc"}), "-quad: maxlevel=abc: expected an integer");
+    EXPECT_EQ(usageError({"-sphere", "-quad", "maxlevel=1.5"}), "-quad: maxlevel=1.5: expected an integer");
     EXPECT_TRUE(contains(usageError({"-sphere", "radius=1x"}), "-sphere: radius=1x: expected a number"));
     EXPECT_TRUE(contains(usageError({"-sphere", "radius=inf"}), "expected a number"));
     EXPECT_TRUE(contains(usageError({"-sphere", "center=1,2"}), "-sphere: center=1,2: expected a vector"));
@@ -188,7 +189,7 @@ TEST(CliLoops, EachAndNestedLoops)
                           "-quad", "level={$l}", "-end", "-end"});
     ASSERT_EQ(a.size(), 8u);
     EXPECT_EQ(a[0].getList("files")[0], "sphere.vdb");
-    EXPECT_EQ(a[3].getInt("level"), 1);
+    EXPECT_EQ(a[3].getString("level"), "1");
     EXPECT_EQ(a[4].getList("files")[0], "torus.vdb");
     // An inner range may use the outer variable.
     const auto t = parse({"-for", "n=1,3", "-for", "k=0,{$n}", "-sphere", "-end", "-end"});
@@ -244,7 +245,7 @@ TEST(CliConfig, ConfigFilesAreSplicedInPlace)
     const auto a = parse({"-for", "l=0,2", "-config", path, "-end", "-write", "x.obj"});
     ASSERT_EQ(a.size(), 5u);
     EXPECT_EQ(a[0].getDouble("radius"), 2);
-    EXPECT_EQ(a[3].getInt("level"), 1);
+    EXPECT_EQ(a[3].getString("level"), "1");
     EXPECT_EQ(a[4].name(), "write");
     std::remove(path.c_str());
 }

@@ -44,7 +44,7 @@ expect 2 "no action given"
 expect 2 "unknown action '-sphre' (did you mean -sphere?)" -sphre
 expect 2 "'-q' is ambiguous" -sphere -q
 expect 2 "an action must come first" a.vdb
-expect 2 "-quad: level=abc: expected an integer" -sphere voxel=0.1 -quad level=abc -write "$T/a.obj"
+expect 2 "-quad: level=abc: expected auto or a whole number" -sphere voxel=0.1 -quad level=abc -write "$T/a.obj"
 absent "$T/a.obj"
 expect 2 "-quad: unknown option 'lvel' (did you mean level?)" -sphere -quad lvel=1
 expect 2 "-hex: option 'i' is ambiguous" -sphere -hex i=0

@@ -4,6 +4,7 @@
 #include "vdbmesh/contour/Domain.h"
 #include "vdbmesh/contour/Elements.h"
 #include "vdbmesh/contour/MaterialPoints.h"
+#include "vdbmesh/contour/StartingLevel.h"
 #include "vdbmesh/contour/VertexPlacement.h"
 #include "vdbmesh/core/Error.h"
 
@@ -43,9 +44,15 @@ Contour runContour(const Volume& volume, const ContourOptions& options, bool hex
                 ContourReport& report)
 {
     Contour c;
-    c.domain = makeDomain(volume, options, hexMesh);
+    ContourOptions chosen = options;
+    if (options.autoLevel) {
+        const LevelChoice choice = selectStartingLevel(volume, options, hexMesh, options.maxLevel);
+        chosen.level = choice.level;
+        report.notes.push_back(choice.why);
+    }
+    c.domain = makeDomain(volume, chosen, hexMesh);
     c.points = materialPoints(c.domain, hexMesh ? Voxelize::All : Voxelize::Boundary);
-    report.level = options.level;
+    report.level = chosen.level;
     report.addedPoints = makeWellComposed(*c.points, c.domain);
     if (report.addedPoints)
         report.notes.push_back("repaired non-manifold grid-point patterns (points touching only "

@@ -23,6 +23,8 @@ enum class Region { Interior, Exterior, Interval };
 
 struct ContourOptions {
     int level = 0;                      ///< octree level: cells of 2^level voxels
+    bool autoLevel = false;             ///< choose the level (selectStartingLevel), up to maxLevel
+    int maxLevel = 6;
     std::optional<double> iso;          ///< overrides the volume's isovalue
     Region region = Region::Interior;   ///< hex meshes only
     std::optional<double> iso2;         ///< Interval: the second isovalue

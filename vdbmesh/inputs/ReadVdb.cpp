@@ -4,10 +4,10 @@
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/inputs/Readers.h"
 
-#include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>
 
 #include <exception>
+#include <fstream>
 #include <ios>
 #include <sstream>
 
@@ -113,43 +113,30 @@ Volume toVolume(const openvdb::GridBase::Ptr& base, const std::string& source,
 
 Volume readVdbFile(const std::string& path, const ReadOptions& options)
 {
-    openvdb::initialize();
-    try {
-        openvdb::io::File file(path);
-        // No delayed loading: a truncated file must fail here, not later while meshing.
-        file.open(/*delayLoad=*/false);
-        openvdb::GridPtrVecPtr metas = file.readAllGridMetadata();
-        const size_t index = chooseGrid(*metas, path, options);
-        // Grids may share a name; the file tells them apart by their unique names, so read
-        // by position through the full list when the name is ambiguous.
-        const std::string name = (*metas)[index]->getName();
-        size_t sameName = 0;
-        for (const auto& m : *metas) sameName += m->getName() == name;
-        openvdb::GridBase::Ptr grid;
-        if (sameName == 1) {
-            grid = file.readGrid(name);
-        } else {
-            grid = (*file.getGrids())[index];
-        }
-        file.close();
-        return toVolume(grid, path, options);
-    } catch (...) {
-        rethrowAsInput(path);
-    }
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "cannot open it for reading (check the path and permissions)");
+    return readVdbStream(in, path, options);
 }
 
 Volume readVdbStream(std::istream& in, const std::string& source, const ReadOptions& options)
 {
     openvdb::initialize();
     try {
-        in.exceptions(std::ios::badbit);
+        // OpenVDB does not check every read: past the end of a truncated file it goes on with
+        // stale lengths and counts (taking seconds, or reading nonsense). Making the stream
+        // throw on the first failed read turns every truncation into one clean error.
+        in.exceptions(std::ios::failbit | std::ios::badbit);
+        // No delayed loading: everything is read (and checked) here, not later while meshing.
         openvdb::io::Stream stream(in, /*delayLoad=*/false);
         openvdb::GridPtrVecPtr grids = stream.getGrids();
-        if (!in.good() && !in.eof())
-            throw InputError(source, "the stream ended inside a grid (it is truncated)");
+        in.exceptions(std::ios::goodbit);
         const size_t index = chooseGrid(*grids, source, options);
         return toVolume((*grids)[index], source, options);
+    } catch (const std::ios_base::failure&) {
+        in.exceptions(std::ios::goodbit);
+        throw InputError(source, "ends too early: the .vdb data is truncated (write it again)");
     } catch (...) {
+        in.exceptions(std::ios::goodbit);
         rethrowAsInput(source);
     }
 }

@@ -26,8 +26,8 @@ using Distance = std::function<double(const Vec3&)>;
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// More band leaves than this means a voxel size far too small for the shape (~4 GB).
-constexpr size_t kMaxLeaves = size_t(1) << 23;
+/// More band leaves than this (4 GB of voxels) means a voxel size far too small for the shape.
+constexpr size_t kMaxLeaves = size_t(1) << 21;
 
 double sphereDistance(const Vec3& p, const Vec3& c, double r) { return (p - c).length() - r; }
 
@@ -125,6 +125,7 @@ struct FillBandLeaves {
     const std::vector<openvdb::Coord>* origins;
     std::vector<LeafT*>* leaves;
     double voxel;
+    double band; ///< halfWidth * voxel; voxels with |distance| < band are active
     float background;
 
     void operator()(const tbb::blocked_range<size_t>& range) const
@@ -135,7 +136,7 @@ struct FillBandLeaves {
             for (auto it = leaf->beginValueAll(); it; ++it) {
                 const Vec3 world = it.getCoord().asVec3d() * voxel;
                 const double d = (*distance)(world);
-                if (std::abs(d) < double(background)) {
+                if (std::abs(d) < band) {
                     it.setValue(float(d));
                     it.setValueOn(true);
                     any = true;
@@ -177,7 +178,7 @@ openvdb::FloatGrid::Ptr makeLevelSet(const Distance& distance, const Bounds& bou
 
     std::vector<LeafT*> leaves(origins.size(), nullptr);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, origins.size()),
-                      FillBandLeaves{&distance, &origins, &leaves, voxel, background});
+                      FillBandLeaves{&distance, &origins, &leaves, voxel, band, background});
 
     auto tree = std::make_shared<openvdb::FloatTree>(background);
     for (auto* leaf : leaves)

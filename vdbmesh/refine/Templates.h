@@ -1,0 +1,75 @@
+/// @file Templates.h
+/// @brief The refinement templates of METHOD.md section 3 in the element's parametric cell:
+/// Schneiders-style 3-refinement templates for quads (all 16 corner patterns, "Method 3") and
+/// hexes (the 28 admissible corner patterns: none, one corner, one edge, one face, all;
+/// "Method 2"), and the table that converts any hex corner pattern to an admissible one.
+///
+/// Coordinates are integers in sixths of the unit cell (0..6): the 3-refinement lattice
+/// {0, 1/3, 2/3, 1} is the even values, and the face template's four transition points inside
+/// the cell sit at height 1/2 (value 3). Corner i of the unit hex / square is where the
+/// canonical node i of vdbmesh/core/Mesh.h sits (hex: (0,0,0) (1,0,0) (1,1,0) (0,1,0), then the
+/// same at z = 1; quad: (0,0) (1,0) (1,1) (0,1)).
+///
+/// Each template is designed once for one pattern (corner 0; corners 0-1; face 0-1-2-3) and
+/// mapped to the others by the 48 symmetries of the cube (8 of the square). The subdivision a
+/// template induces on any of its faces depends only on that face's four corner flags: it is
+/// the 2D template of that pattern. So two elements sharing a face subdivide it identically,
+/// and the edge rule (two points at 1/3 and 2/3 if both ends are flagged, one point at 1/3 from
+/// the flagged end if one is) holds on every edge.
+///
+/// Element / new-vertex counts: quad 0: 1/0, 1: 3/3, 2 adjacent: 7/8, 2 opposite: 7/8,
+/// 3: 8/10, 4: 9/12. Hex 0: 1/0, corner: 4/7, edge: 11/20, face: 22/40, all: 27/56.
+/// (The edge and face templates have one interior vertex more than the 19 and 39 quoted from
+/// the paper: their faces alone already carry 16 and 32 new vertices, and the interior points
+/// used here, two resp. four above the fine layer, keep every sub-hex convex-cornered.)
+#pragma once
+
+#include "vdbmesh/core/Mesh.h"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace vdbmesh {
+
+/// Subdivisions of the unit cell edge in template coordinates.
+constexpr int kTemplateScale = 6;
+
+/// A point of a hex template, in sixths of the unit cube.
+using TemplateCoord3 = std::array<std::uint8_t, 3>;
+/// A point of a quad template, in sixths of the unit square.
+using TemplateCoord2 = std::array<std::uint8_t, 2>;
+
+/// One hex template: its distinct points (the 8 corners first, in canonical order, then the
+/// new ones sorted), its sub-hexes as indices into @c points (canonical node order, positive
+/// orientation) and, for each face of the parent (kHexFaces order), the sub-hex faces lying on
+/// it, outward, as indices into @c points.
+struct HexTemplate {
+    std::vector<TemplateCoord3> points;
+    std::vector<Hex> hexes;
+    std::array<std::vector<Quad>, 6> faces;
+};
+
+/// One quad template: distinct points (4 corners first) and counter-clockwise sub-quads.
+struct QuadTemplate {
+    std::vector<TemplateCoord2> points;
+    std::vector<Quad> quads;
+};
+
+/// True for the hex corner patterns that have a template (bit i = corner i flagged): none, one
+/// corner, the two corners of an edge, the four corners of a face, all eight.
+bool hexPatternAdmissible(std::uint8_t pattern);
+
+/// The template of an admissible hex pattern; throws std::invalid_argument for any other.
+const HexTemplate& hexTemplate(std::uint8_t pattern);
+
+/// The template of a quad corner pattern (bits 0-3; all 16 are admissible).
+const QuadTemplate& quadTemplate(std::uint8_t pattern);
+
+/// Local corner coordinates of the unit hex (0 or kTemplateScale), by canonical corner.
+const std::array<TemplateCoord3, 8>& hexCornerCoords();
+
+/// Local corner coordinates of the unit square, by canonical corner.
+const std::array<TemplateCoord2, 4>& quadCornerCoords();
+
+} // namespace vdbmesh
