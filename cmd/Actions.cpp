@@ -36,6 +36,26 @@ OptionSpec projectOption()
     return opt("project", T::Bool, "1", "move boundary vertices onto the isosurface");
 }
 
+/// Adaptive refinement options shared by -quad and -hex (METHOD.md sections 3 and 4).
+std::vector<OptionSpec> refineOptions()
+{
+    return {opt("err", T::Choice, "none", "what flags cells for refinement",
+                {"none", "feature", "roi", "field"}),
+            opt("eps", T::Double, "0.4", "err=feature: tolerance (voxels)"),
+            opt("roi", T::List, "", "err=roi: regions box:x0,y0,z0,x1,y1,z1 or sphere:x,y,z,r (world)"),
+            opt("mask", T::String, "", "err=roi: a .vdb whose active voxels are the region"),
+            opt("field", T::String, "", "err=field: a scalar .vdb error field (world space)"),
+            opt("threshold", T::Double, "0", "err=field: refine where the field exceeds this"),
+            opt("depth", T::Int, "1", "refinement passes (refined elements refined again)")};
+}
+
+std::vector<OptionSpec> withRefine(std::vector<OptionSpec> o)
+{
+    const std::vector<OptionSpec> r = refineOptions();
+    o.insert(o.end(), r.begin(), r.end());
+    return o;
+}
+
 std::vector<OptionSpec> sampleOptions(std::vector<OptionSpec> shape)
 {
     std::vector<OptionSpec> o{opt("voxel", T::Double, "0.05", "voxel size (world units)")};
@@ -77,15 +97,22 @@ std::vector<ActionSpec> makeActions()
          sampleOptions({radius, opt("separation", T::Double, "1.2", "distance between centres")}),
          ""},
         {{"quad"}, "Dual-contour a volume into an all-quad surface mesh (pushed on the mesh stack)",
-         {levelOption(), maxLevelOption(), isoOption(), vdbOption(), projectOption()}, ""},
+         withRefine({levelOption(), maxLevelOption(), isoOption(), vdbOption(), projectOption()}), ""},
         {{"hex"}, "Dual-contour a volume into an all-hex volume mesh (pushed on the mesh stack)",
-         {levelOption(), maxLevelOption(), isoOption(),
+         withRefine({levelOption(), maxLevelOption(), isoOption(),
           opt("region", T::Choice, "interior", "what to fill: material, outside up to a sphere, "
                                                "or between iso and iso2",
               {"interior", "exterior", "interval"}),
           opt("iso2", T::Double, "", "interval: the second isovalue"),
           opt("sphere", T::Double, "", "exterior: outer sphere radius (world units)"),
-          projectOption(), vdbOption()},
+          projectOption(), vdbOption()}),
+         ""},
+        {{"smooth"}, "Improve quality: buffer layer (hexes), untangle, then optimize the worst "
+                     "corners; boundary vertices stay on their surface",
+         {geoOption(),
+          opt("buffer", T::Bool, "1", "hex meshes: insert a boundary buffer layer first (pillowing)"),
+          opt("iterations", T::Int, "50", "shape-optimization passes at most"),
+          opt("target", T::Double, "3", "condition number to aim under")},
          ""},
         {{"quality"}, "Print element quality and store per-element metrics on the mesh",
          {geoOption(), opt("convention", T::Choice, "corner",

@@ -3,6 +3,11 @@
 /// stack (in check() as in run()), then, outside a dry run, calls the library.
 #include "Tool.h"
 
+#include "vdbmesh/refine/Adapt.h"
+#include "vdbmesh/smooth/Smooth.h"
+
+#include <openvdb/io/File.h>
+
 #include "Actions.h"
 
 #include "vdbmesh/contour/DualContour.h"
@@ -71,7 +76,7 @@ const std::map<std::string, Tool::Handler>& Tool::handlers()
     static const std::map<std::string, Handler> table{
         {"read", &Tool::doRead},       {"sphere", &Tool::doSample}, {"torus", &Tool::doSample},
         {"box", &Tool::doSample},      {"bubble", &Tool::doSample}, {"quad", &Tool::doQuad},
-        {"hex", &Tool::doHex},         {"quality", &Tool::doQuality},
+        {"hex", &Tool::doHex},         {"quality", &Tool::doQuality}, {"smooth", &Tool::doSmooth},
         {"write", &Tool::doWrite},     {"print", &Tool::doPrint},   {"verbose", &Tool::doVerbose},
         // Loops and config files are expanded by the parser; help and version are answered
         // by main() before a pipeline runs.
@@ -231,6 +236,70 @@ ContourOptions contourOptions(const ParsedAction& a)
 
 } // namespace
 
+namespace {
+
+/// The first grid of a .vdb file, of any value type (its active voxels are a region).
+openvdb::GridBase::ConstPtr readMaskGrid(const std::string& path)
+{
+    try {
+        openvdb::io::File file(path);
+        file.open();
+        openvdb::GridPtrVecPtr grids = file.getGrids();
+        file.close();
+        if (!grids || grids->empty()) throw InputError(path, "holds no grid to use as a mask");
+        return grids->front();
+    } catch (const openvdb::Exception& e) {
+        throw InputError(path, std::string("cannot read the mask grid: ") + e.what());
+    }
+}
+
+/// The refinement criteria of -quad / -hex (err= and its options); checked in the dry run.
+RefineCriteria refineCriteria(const ParsedAction& a, bool dry)
+{
+    RefineCriteria c;
+    const std::string err = a.getString("err");
+    c.depth = a.getInt("depth");
+    if (c.depth < 1 || c.depth > 8) throw UsageError("-" + a.name() + ": depth=" + a.getString("depth") + ": expected 1 to 8");
+    c.eps = a.getDouble("eps");
+    c.threshold = a.getDouble("threshold");
+    const bool hasRoi = a.isSet("roi") || a.isSet("mask");
+    if (err != "roi" && hasRoi) throw UsageError("-" + a.name() + ": roi=/mask= need err=roi");
+    if (err != "field" && a.isSet("field")) throw UsageError("-" + a.name() + ": field= needs err=field");
+    if (err != "feature" && a.isSet("eps")) throw UsageError("-" + a.name() + ": eps= needs err=feature");
+    if (err == "none") return c;
+    if (err == "feature") {
+        if (!(c.eps > 0)) throw UsageError("-" + a.name() + ": eps= must be positive");
+        c.kind = RefineCriteria::Kind::Feature;
+    } else if (err == "roi") {
+        if (!hasRoi) throw UsageError("-" + a.name() + ": err=roi needs roi=box:... / sphere:... or mask=FILE.vdb");
+        c.kind = RefineCriteria::Kind::Roi;
+        if (a.isSet("roi"))
+            for (const std::string& spec : a.getList("roi")) addRegionOfInterest(c, spec);
+        if (a.isSet("mask") && !dry) c.mask = readMaskGrid(a.getString("mask"));
+    } else if (err == "field") {
+        if (!a.isSet("field")) throw UsageError("-" + a.name() + ": err=field needs field=FILE.vdb");
+        c.kind = RefineCriteria::Kind::Field;
+        if (!dry) {
+            ReadOptions r;
+            r.iso = 0.0;
+            c.field = readVolume(a.getString("field"), r).grid;
+        }
+    }
+    return c;
+}
+
+} // namespace
+
+void Tool::reportAdapt(const AdaptReport& r)
+{
+    std::ostringstream line;
+    line << "refined " << r.passes << " pass(es): " << r.elementsBefore << " -> " << r.elementsAfter
+         << " elements";
+    for (size_t k = 0; k < r.flagged.size(); ++k) line << (k ? ", " : " (flagged ") << r.flagged[k];
+    if (!r.flagged.empty()) line << " vertices)";
+    mNotes.push_back(line.str());
+}
+
 void Tool::reportContour(const ContourReport& report)
 {
     // Repairs change the topology the user asked for, so they are always reported.
@@ -250,13 +319,23 @@ void Tool::reportContour(const ContourReport& report)
 void Tool::doQuad(const ParsedAction& a)
 {
     const ContourOptions options = contourOptions(a);
+    const RefineCriteria criteria = refineCriteria(a, mDry);
     VolumeItem& source = volumeAt(a);
     MeshItem item;
     item.label = "quads of " + source.label;
+    item.volume = source.volume;
+    item.options = options;
     if (!mDry) {
         ContourReport report;
         item.quad = std::make_shared<QuadMesh>(contourQuads(*source.volume, options, &report));
         reportContour(report);
+        if (criteria.kind != RefineCriteria::Kind::None) {
+            AdaptReport ar;
+            const double iso = options.iso ? *options.iso : requireIso(*source.volume);
+            *item.quad = adaptQuads(*item.quad, criteria, *source.volume, iso,
+                                    isosurfaceProjector(*source.volume, options), &ar);
+            reportAdapt(ar);
+        }
     }
     mMeshes.push_back(std::move(item));
 }
@@ -284,16 +363,58 @@ void Tool::doHex(const ParsedAction& a)
     if (options.iso && options.iso2 && *options.iso == *options.iso2) {
         throw UsageError("-hex: iso= and iso2= are equal: the interval volume is empty");
     }
+    const RefineCriteria criteria = refineCriteria(a, mDry);
     VolumeItem& source = volumeAt(a);
     MeshItem item;
     item.isHex = true;
     item.label = "hexes of " + source.label;
+    item.volume = source.volume;
+    item.options = options;
     if (!mDry) {
         ContourReport report;
         item.hex = std::make_shared<HexMesh>(contourHexes(*source.volume, options, &report));
         reportContour(report);
+        if (criteria.kind != RefineCriteria::Kind::None) {
+            AdaptReport ar;
+            const double iso = options.iso ? *options.iso : requireIso(*source.volume);
+            *item.hex = adaptHexes(*item.hex, criteria, *source.volume, iso,
+                                   isosurfaceProjector(*source.volume, options), &ar);
+            reportAdapt(ar);
+        }
     }
     mMeshes.push_back(std::move(item));
+}
+
+void Tool::doSmooth(const ParsedAction& a)
+{
+    MeshItem& item = meshAt(a);
+    SmoothOptions o;
+    o.iterations = a.getInt("iterations");
+    o.targetCondition = a.getDouble("target");
+    if (o.iterations < 0) throw UsageError("-smooth: iterations= must be 0 or more");
+    if (!(o.targetCondition >= 1.0)) throw UsageError("-smooth: target= must be at least 1 (the ideal condition number)");
+    const bool buffer = a.getBool("buffer");
+    if (mDry) return;
+    const SurfaceProjector project = isosurfaceProjector(*item.volume, item.options);
+    SmoothReport report;
+    if (item.isHex) {
+        if (buffer && !item.buffered) {
+            BufferLayerReport layer;
+            *item.hex = insertBufferLayer(*item.hex, BufferLayerOptions{}, &layer);
+            item.buffered = true;
+            mNotes.push_back("buffer layer: " + std::to_string(layer.newHexes) + " hexes, " +
+                             std::to_string(layer.twins) + " inner vertices");
+        }
+        smoothHexMesh(*item.hex, project, o, &report);
+    } else {
+        smoothQuadMesh(*item.quad, project, o, &report);
+    }
+    std::ostringstream line;
+    line << "inverted " << report.invertedBefore << " -> " << report.invertedAfter
+         << ", worst scaled Jacobian (Verdict) " << report.minScaledJacobianBefore << " -> "
+         << report.minScaledJacobianAfter << ", worst condition " << report.maxConditionBefore
+         << " -> " << report.maxConditionAfter;
+    mNotes.push_back(line.str());
 }
 
 void Tool::doQuality(const ParsedAction& a)

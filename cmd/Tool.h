@@ -11,6 +11,7 @@
 #include "Parser.h"
 
 #include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/refine/Adapt.h"
 #include "vdbmesh/core/Mesh.h"
 #include "vdbmesh/core/Volume.h"
 
@@ -51,6 +52,9 @@ private:
         std::shared_ptr<QuadMesh> quad;
         std::shared_ptr<HexMesh> hex;
         bool isHex = false;
+        bool buffered = false;             ///< has a buffer layer already
+        std::shared_ptr<Volume> volume;    ///< the volume it was meshed from (for projection)
+        ContourOptions options;            ///< and how
         std::string label;
     };
     using Handler = void (Tool::*)(const ParsedAction&);
@@ -72,6 +76,8 @@ private:
 
     void writeConfig(const std::string& path);
     void reportContour(const ContourReport& report);
+    void reportAdapt(const AdaptReport& report);
+    void doSmooth(const ParsedAction& a);
 
     std::vector<ParsedAction> mPipeline;
     std::ostream& mOut;

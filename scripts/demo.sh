@@ -5,6 +5,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 mkdir -p out
-build/cmd/vdbmesh -read samples/lblock.vdb -hex -quality \
+build/cmd/vdbmesh -read samples/lblock.vdb -hex -smooth -quality convention=verdict \
   -write out/lblock.vtu out/lblock.msh out/lblock.inp
 echo "wrote out/lblock.vtu out/lblock.msh out/lblock.inp"

@@ -20,7 +20,9 @@ struct HexValidity {
     const std::vector<Hex>* hexes;
     template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
     {
-        return hexMinScaledCornerJacobian((*hexes)[e], at) > kMinValidCorner;
+        const Hex& h = (*hexes)[e];
+        return hexMinScaledCornerJacobian(h, at) > kMinValidCorner &&
+               hexCenterScaledJacobian(h, at) > kMinValidCorner;
     }
     template <typename Visit> void vertices(size_t e, Visit&& visit) const
     {

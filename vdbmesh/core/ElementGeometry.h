@@ -41,6 +41,18 @@ double hexMinScaledCornerJacobian(const Hex& hex, PointAt&& pointAt)
     return worst;
 }
 
+/// Scaled Jacobian at the hex centre (Verdict's principal axes): a hex can have positive corners
+/// and still fold inside, which its centre shows.
+template <typename PointAt>
+double hexCenterScaledJacobian(const Hex& h, PointAt&& p)
+{
+    const Vec3 a = (p(h[1]) + p(h[2]) + p(h[5]) + p(h[6])) - (p(h[0]) + p(h[3]) + p(h[4]) + p(h[7]));
+    const Vec3 b = (p(h[2]) + p(h[3]) + p(h[6]) + p(h[7])) - (p(h[0]) + p(h[1]) + p(h[4]) + p(h[5]));
+    const Vec3 c = (p(h[4]) + p(h[5]) + p(h[6]) + p(h[7])) - (p(h[0]) + p(h[1]) + p(h[2]) + p(h[3]));
+    const double lengths = a.length() * b.length() * c.length();
+    return lengths > 0 ? tripleProduct(a, b, c) / lengths : -1.0;
+}
+
 /// Smallest scaled corner area of a quad, signed by the direction @a normal; <= 0 means inverted.
 template <typename PointAt>
 double quadMinScaledCornerArea(const Quad& quad, const Vec3& normal, PointAt&& pointAt)

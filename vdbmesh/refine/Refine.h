@@ -29,6 +29,7 @@
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
+#include "vdbmesh/core/SurfaceProjector.h"
 
 #include <array>
 #include <cstdint>
@@ -36,12 +37,6 @@
 #include <vector>
 
 namespace vdbmesh {
-
-/// Moves a new boundary point (world space) onto surface @a tag (an index into the mesh's
-/// surfaces); returns the new position. Called concurrently from several threads: it must be
-/// thread-safe and give the same answer for the same input. An empty function leaves new
-/// boundary points where interpolation put them.
-using SurfaceProjector = std::function<Vec3(const Vec3& point, int tag)>;
 
 /// What a refinement pass did.
 struct RefineReport {

@@ -1,0 +1,422 @@
+/// @file LocalImprover.h
+/// @brief The vertex-by-vertex improvement engine behind smoothHexMesh and smoothQuadMesh:
+/// vertex kinds (free, on a surface, on a sharp edge, fixed), the greedy colouring, the
+/// untangling and optimization passes. Internal to vdbmesh/smooth.
+///
+/// An element model (HexModel, QuadModel) measures one element at given positions; the engine
+/// only moves one vertex at a time and compares the incident elements before and after.
+#pragma once
+
+#include "vdbmesh/quality/Quality.h"
+#include "vdbmesh/smooth/Smooth.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace vdbmesh {
+namespace smooth {
+namespace internal {
+
+/// How a vertex may move.
+enum class Kind : std::uint8_t {
+    Free,    ///< interior: anywhere
+    Surface, ///< in the tangent plane of its surface, then projected onto it
+    Edge,    ///< along the line of its two neighbouring feature vertices, then projected
+    Fixed    ///< not at all (corners, vertices on two surfaces, no projector)
+};
+
+/// A compressed list of lists (vertex -> incident items).
+struct Adjacency {
+    std::vector<size_t> offsets{0};
+    std::vector<Index> items;
+
+    size_t count(size_t v) const { return offsets[v + 1] - offsets[v]; }
+    const Index* begin(size_t v) const { return items.data() + offsets[v]; }
+    const Index* end(size_t v) const { return items.data() + offsets[v + 1]; }
+};
+
+/// vertex -> the elements (of @a nodes nodes each) that use it, in element order.
+template <typename Element>
+Adjacency incidentElements(const std::vector<Element>& elements, size_t vertexCount)
+{
+    Adjacency a;
+    a.offsets.assign(vertexCount + 1, 0);
+    for (const Element& e : elements)
+        for (Index v : e) ++a.offsets[v + 1];
+    for (size_t v = 0; v < vertexCount; ++v) a.offsets[v + 1] += a.offsets[v];
+    a.items.resize(a.offsets.back());
+    std::vector<size_t> fill(a.offsets.begin(), a.offsets.end() - 1);
+    for (size_t e = 0; e < elements.size(); ++e)
+        for (Index v : elements[e]) a.items[fill[v]++] = Index(e);
+    return a;
+}
+
+/// Quality of the elements around one vertex position.
+struct LocalEval {
+    double minScaled = std::numeric_limits<double>::max(); ///< scaled Jacobian, Verdict points
+    double maxCondition = 0;                               ///< kMetricUndefined if a corner is flat
+    double minJacobian = std::numeric_limits<double>::max(); ///< divided by h^3 (quad: h^2)
+    int inverted = 0;                                      ///< elements with a Jacobian <= 0
+    double energy = 0;                                     ///< sum of exp(-sharpness q)
+};
+
+/// What a pass minimizes: untangling, the smooth minimum of the normalized Jacobians; shaping,
+/// the sum of squared condition numbers (all corners toward the ideal cube); worst, the smooth
+/// minimum of scaled Jacobians and scaled inverse condition numbers (the worst corner first).
+enum class Mode { Untangle, Shape, Worst };
+
+/// What an element model needs to score its corners.
+struct ScoreParams {
+    Mode mode = Mode::Shape;
+    double sharpness = 30.0;
+    double conditionScale = 1.8; ///< q = conditionScale / kappa next to the scaled Jacobian
+    double size = 1.0;           ///< local size h: Jacobians are divided by h^3 (quads: h^2)
+};
+
+/// exp(-s q), with the exponent clamped so that no term overflows.
+inline double penalty(double s, double q) { return std::exp(std::min(600.0, -s * q)); }
+
+/// Greedy colouring of the vertices in @a order (vertex order): two vertices sharing an
+/// element never get the same colour. Returns the vertex lists per colour.
+template <typename Element>
+std::vector<std::vector<Index>> colourVertices(const std::vector<Element>& elements, const Adjacency& incident,
+                                               const std::vector<Kind>& kind)
+{
+    const size_t n = kind.size();
+    std::vector<int> colour(n, -1);
+    std::vector<size_t> stamp; // stamp[c] == v + 1: colour c is taken by a neighbour of v
+    std::vector<std::vector<Index>> classes;
+    for (size_t v = 0; v < n; ++v) {
+        if (kind[v] == Kind::Fixed || incident.count(v) == 0) continue;
+        for (const Index* e = incident.begin(v); e != incident.end(v); ++e)
+            for (Index u : elements[*e])
+                if (colour[u] >= 0) stamp[colour[u]] = v + 1;
+        int c = 0;
+        while (c < int(stamp.size()) && stamp[c] == v + 1) ++c;
+        if (c == int(stamp.size())) {
+            stamp.push_back(0);
+            classes.emplace_back();
+        }
+        colour[v] = c;
+        classes[c].push_back(Index(v));
+    }
+    return classes;
+}
+
+/// The engine. @a Model provides
+/// - `const std::vector<Element>& elements() const`
+/// - `void score(size_t e, const PointAt& at, const ScoreParams&, LocalEval&) const`
+/// - `bool surfaceNormal(size_t v, const std::vector<Vec3>& points, Vec3& n) const`
+template <typename Model>
+class Improver {
+public:
+    Improver(const Model& model, std::vector<Vec3>& points, std::vector<Kind> kind, std::vector<int> tag,
+             Adjacency featureNeighbours, const SurfaceProjector& project, const SmoothOptions& options)
+        : mModel(model), mPoints(points), mKind(std::move(kind)), mTag(std::move(tag)),
+          mFeature(std::move(featureNeighbours)), mProject(project), mOptions(options)
+    {
+        mIncident = incidentElements(model.elements(), points.size());
+        buildEdgeNeighbours();
+        mClasses = colourVertices(model.elements(), mIncident, mKind);
+        mStep.assign(points.size(), 0.25);
+    }
+
+    size_t colours() const { return mClasses.size(); }
+
+    /// Elements with a Jacobian <= 0 (at any Verdict point).
+    std::vector<char> invertedElements() const
+    {
+        const auto& elements = mModel.elements();
+        std::vector<char> bad(elements.size(), 0);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, elements.size()), [&](const tbb::blocked_range<size_t>& r) {
+            auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
+            for (size_t e = r.begin(); e != r.end(); ++e) {
+                LocalEval ev;
+                mModel.score(e, at, ScoreParams{}, ev);
+                bad[e] = ev.inverted > 0;
+            }
+        });
+        return bad;
+    }
+
+    /// Untangling passes until no element is inverted; returns the passes run.
+    int untangle(int maxPasses, size_t& moves)
+    {
+        int pass = 0;
+        for (; pass < maxPasses; ++pass) {
+            const std::vector<char> bad = invertedElements();
+            std::vector<char> active(mPoints.size(), 0);
+            size_t badCount = 0;
+            for (size_t e = 0; e < bad.size(); ++e) {
+                if (!bad[e]) continue;
+                ++badCount;
+                for (Index v : mModel.elements()[e]) active[v] = 1;
+            }
+            if (badCount == 0) break;
+            const size_t moved = runPass(Mode::Untangle, &active);
+            moves += moved;
+            if (moved == 0) {
+                ++pass;
+                break;
+            }
+        }
+        return pass;
+    }
+
+    /// Optimization: shape passes, then worst-first passes, each phase until a pass moves
+    /// nothing or its pass budget is spent. Returns the passes run.
+    int optimize(int shapePasses, int worstPasses, size_t& moves)
+    {
+        int passes = 0;
+        for (Mode mode : {Mode::Shape, Mode::Worst}) {
+            std::vector<char> active(mPoints.size(), 1);
+            const int budget = mode == Mode::Shape ? shapePasses : worstPasses;
+            for (int pass = 0; pass < budget; ++pass) {
+                std::vector<char> moved;
+                if (mode == Mode::Shape) updateBounds();
+                const size_t count = runPass(mode, &active, &moved);
+                moves += count;
+                ++passes;
+                if (count == 0) break;
+                // Next pass: the vertices of the elements around a moved vertex.
+                std::fill(active.begin(), active.end(), 0);
+                for (size_t v = 0; v < moved.size(); ++v) {
+                    if (!moved[v]) continue;
+                    for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
+                        for (Index u : mModel.elements()[*e]) active[u] = 1;
+                }
+            }
+        }
+        return passes;
+    }
+
+private:
+    void buildEdgeNeighbours()
+    {
+        // Neighbours by element edges: for both hex and quad, the model lists them.
+        const size_t n = mPoints.size();
+        std::vector<std::vector<Index>> lists(n);
+        for (const auto& e : mModel.elements()) mModel.forEachEdge(e, [&](Index a, Index b) {
+            lists[a].push_back(b);
+            lists[b].push_back(a);
+        });
+        mEdges.offsets.assign(n + 1, 0);
+        for (size_t v = 0; v < n; ++v) {
+            std::sort(lists[v].begin(), lists[v].end());
+            lists[v].erase(std::unique(lists[v].begin(), lists[v].end()), lists[v].end());
+            mEdges.offsets[v + 1] = mEdges.offsets[v] + lists[v].size();
+        }
+        mEdges.items.reserve(mEdges.offsets.back());
+        for (auto& l : lists) mEdges.items.insert(mEdges.items.end(), l.begin(), l.end());
+    }
+
+    /// One pass over the colour classes; each class in parallel. Returns the moves longer than
+    /// activeMove (smaller ones are kept but do not count).
+    size_t runPass(Mode mode, const std::vector<char>* active, std::vector<char>* movedOut = nullptr)
+    {
+        std::vector<char> moved(mPoints.size(), 0);
+        for (const std::vector<Index>& cls : mClasses) {
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, cls.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t i = r.begin(); i != r.end(); ++i) {
+                    const Index v = cls[i];
+                    if (active && !(*active)[v]) continue;
+                    moved[v] = improveVertex(v, mode);
+                }
+            });
+        }
+        size_t count = 0;
+        for (char m : moved) count += m;
+        if (movedOut) movedOut->swap(moved);
+        return count;
+    }
+
+    /// Mean length of the edges at @a v (the local size).
+    double localSize(Index v) const
+    {
+        double sum = 0;
+        for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) sum += (mPoints[*u] - mPoints[v]).length();
+        return mEdges.count(v) ? sum / double(mEdges.count(v)) : 0.0;
+    }
+
+    LocalEval evalAt(Index v, const Vec3& y, const ScoreParams& params) const
+    {
+        auto at = [&](Index u) -> const Vec3& { return u == v ? y : mPoints[u]; };
+        LocalEval ev;
+        for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e) mModel.score(*e, at, params, ev);
+        return ev;
+    }
+
+    /// The candidate position: @a y constrained to the vertex's surface or edge line.
+    Vec3 constrain(Index v, const Vec3& y) const
+    {
+        if (mKind[v] == Kind::Free) return y;
+        return mProject(y, mTag[v]);
+    }
+
+    /// Projects a direction onto the vertex's freedom (tangent plane, edge line). False when
+    /// the vertex cannot move along it.
+    bool constrainDirection(Index v, Vec3& d) const
+    {
+        if (mKind[v] == Kind::Surface) {
+            Vec3 n;
+            if (!mModel.surfaceNormal(v, mPoints, n)) return false;
+            d -= n * d.dot(n);
+        } else if (mKind[v] == Kind::Edge) {
+            const Index* f = mFeature.begin(v);
+            Vec3 line = mPoints[f[0]] - mPoints[f[1]];
+            const double len = line.length();
+            if (!(len > 0)) return false;
+            line /= len;
+            d = line * d.dot(line);
+        }
+        return true;
+    }
+
+    /// Whether a move from @a old to @a s is kept. Untangling: the smallest Jacobian around the
+    /// vertex must not decrease. Worst-first: nor the smallest scaled Jacobian, and the largest
+    /// condition number must not grow above the target. Shaping trades locally: it only keeps
+    /// every incident element above the mesh's worst scaled Jacobian (and under its worst
+    /// condition number, or the target) at the start of the pass. Strict local monotonicity
+    /// there would freeze a thin buffer hex beside a poor old one, whose worst corner gets a
+    /// little worse while the thin hex opens up. Either way the mesh's worst never gets worse.
+    bool better(Mode mode, const LocalEval& s, const LocalEval& old) const
+    {
+        if (!(s.energy < old.energy) || s.inverted > old.inverted) return false;
+        if (mode == Mode::Untangle) return s.minJacobian >= old.minJacobian;
+        if (mode == Mode::Shape)
+            return s.minScaled >= std::min(old.minScaled, mFloorScaled) &&
+                   s.maxCondition <= std::max({old.maxCondition, mCeilingCondition, mOptions.targetCondition});
+        if (s.minScaled < old.minScaled) return false;
+        return s.maxCondition <= std::max(old.maxCondition, mOptions.targetCondition);
+    }
+
+    /// The mesh's worst scaled Jacobian and condition number, the bounds of the shaping moves.
+    void updateBounds()
+    {
+        const auto& elements = mModel.elements();
+        using Pair = std::pair<double, double>;
+        const Pair worst = tbb::parallel_reduce(
+            tbb::blocked_range<size_t>(0, elements.size()), Pair(std::numeric_limits<double>::max(), 0.0),
+            [&](const tbb::blocked_range<size_t>& r, Pair w) {
+                auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
+                for (size_t e = r.begin(); e != r.end(); ++e) {
+                    LocalEval ev;
+                    mModel.score(e, at, ScoreParams{}, ev);
+                    w.first = std::min(w.first, ev.minScaled);
+                    w.second = std::max(w.second, ev.maxCondition);
+                }
+                return w;
+            },
+            [](Pair a, const Pair& b) { return Pair(std::min(a.first, b.first), std::max(a.second, b.second)); });
+        mFloorScaled = worst.first;
+        mCeilingCondition = worst.second;
+    }
+
+    /// Moves one vertex: (untangling) a Laplacian try, then line-searched descent steps on the
+    /// smooth energy, each kept only when better(). Returns whether it moved.
+    bool improveVertex(Index v, Mode mode)
+    {
+        const double h = localSize(v);
+        if (!(h > 0)) return false;
+        ScoreParams params;
+        params.mode = mode;
+        params.sharpness = mode == Mode::Untangle ? 10.0 : mOptions.sharpness;
+        params.conditionScale = mOptions.targetScaledJacobian * mOptions.targetCondition;
+        params.size = h;
+
+        Vec3 x = mPoints[v];
+        LocalEval state = evalAt(v, x, params);
+        if (mode != Mode::Untangle && state.inverted == 0 && state.minScaled > mOptions.skipAbove &&
+            state.maxCondition < mOptions.skipCondition)
+            return false;
+        bool moved = false;
+
+        if (mode == Mode::Untangle) {
+            Vec3 mean(0.0);
+            for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) mean += mPoints[*u];
+            mean /= double(mEdges.count(v));
+            Vec3 d = mean - x;
+            if (constrainDirection(v, d)) {
+                const Vec3 y = constrain(v, x + d);
+                const LocalEval s = evalAt(v, y, params);
+                if (s.minJacobian > state.minJacobian && s.inverted <= state.inverted) {
+                    x = y;
+                    state = s;
+                    moved = true;
+                }
+            }
+        }
+
+        const double delta = 1e-4 * h;
+        for (int step = 0; step < mOptions.innerSteps; ++step) {
+            // Forward differences: the energy at x is known, and the line search below only
+            // needs a descent direction.
+            Vec3 g;
+            for (int a = 0; a < 3; ++a) {
+                Vec3 hi = x;
+                hi[a] += delta;
+                g[a] = (evalAt(v, hi, params).energy - state.energy) / delta;
+            }
+            Vec3 d = -g;
+            if (!constrainDirection(v, d)) break;
+            const double len = d.length();
+            if (!(len > 0) || !std::isfinite(len)) break;
+            d /= len;
+            bool accepted = false;
+            double t = mStep[v];
+            for (int k = 0; k < 8; ++k, t *= 0.5) {
+                const Vec3 y = constrain(v, x + d * (t * h));
+                const LocalEval s = evalAt(v, y, params);
+                if (better(mode, s, state)) {
+                    x = y;
+                    state = s;
+                    accepted = true;
+                    break;
+                }
+            }
+            // Remember a step that worked (grown a little), or a smaller one after a failure.
+            mStep[v] = accepted ? std::min(0.5, 1.5 * t) : std::max(1e-3, t);
+            if (!accepted) break;
+            moved = true;
+        }
+        if (!moved) return false;
+        // Only a move of some size wakes the neighbours for the next pass.
+        const double distance = (x - mPoints[v]).length();
+        mPoints[v] = x;
+        return distance > mOptions.activeMove * h;
+    }
+
+    const Model& mModel;
+    std::vector<Vec3>& mPoints;
+    std::vector<Kind> mKind;
+    std::vector<int> mTag;
+    Adjacency mFeature; ///< per Edge vertex: its two neighbouring feature vertices
+    const SurfaceProjector& mProject;
+    SmoothOptions mOptions;
+    Adjacency mIncident, mEdges;
+    std::vector<std::vector<Index>> mClasses;
+    double mFloorScaled = -1.0, mCeilingCondition = kMetricUndefined; ///< see updateBounds()
+    std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
+};
+
+/// Vertex kinds and tags from the boundary quads (hex: mesh.boundary; quad mesh: its quads):
+/// rank 1 -> Surface, 2 with exactly two feature neighbours on boundary edges -> Edge, else
+/// Fixed; on quads of two surfaces, or without a projector -> Fixed. Vertices in no quad are
+/// Free when @a interiorFree, else Fixed.
+void classifyVertices(size_t vertexCount, const std::vector<Quad>& quads, const std::vector<int>& quadTags,
+                      const std::vector<DataArray>& pointData, bool canProject, bool interiorFree,
+                      std::vector<Kind>& kind, std::vector<int>& tag, Adjacency& featureNeighbours);
+
+/// Outward normal at a boundary vertex: the normalized sum of the area vectors of its quads.
+bool vertexNormal(Index v, const Adjacency& vertexQuads, const std::vector<Quad>& quads,
+                  const std::vector<Vec3>& points, Vec3& n);
+
+} // namespace internal
+} // namespace smooth
+} // namespace vdbmesh

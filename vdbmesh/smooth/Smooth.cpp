@@ -1,0 +1,236 @@
+/// @file Smooth.cpp
+/// @brief smoothHexMesh and smoothQuadMesh (Smooth.h): the element models the improvement
+/// engine (LocalImprover.h) scores, and the driver that measures before and after.
+
+#include "vdbmesh/smooth/Smooth.h"
+
+#include "vdbmesh/core/ElementGeometry.h"
+#include "vdbmesh/core/Error.h"
+#include "vdbmesh/quality/Quality.h"
+#include "vdbmesh/smooth/LocalImprover.h"
+
+#include <sstream>
+
+namespace vdbmesh {
+
+namespace {
+
+using namespace smooth::internal;
+
+/// Verdict's threshold below which a squared length or determinant counts as zero.
+constexpr double kTiny = 1e-30;
+/// Energy of an inverted point in the shape energy: far above any condition number squared.
+constexpr double kInvertedEnergy = 1e8;
+
+/// Adds one Verdict point of a hex (corner or centre) to @a ev: scaled Jacobian, Jacobian,
+/// condition (corners only) and the energy of the mode.
+/// @param jacobianScale  1 for corners, 1/64 for the centre (its axes are 4x edges)
+inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double jacobianScale, bool corner,
+                          const ScoreParams& p, LocalEval& ev, bool& inverted)
+{
+    const double det = tripleProduct(a, b, c);
+    const double la = a.lengthSqr(), lb = b.lengthSqr(), lc = c.lengthSqr();
+    const double scaled = (la > kTiny && lb > kTiny && lc > kTiny) ? det / std::sqrt(la * lb * lc) : -1.0;
+    const double jac = det * jacobianScale;
+    if (jac <= 0) inverted = true;
+    ev.minScaled = std::min(ev.minScaled, scaled);
+    const double normalized = jac / (p.size * p.size * p.size);
+    ev.minJacobian = std::min(ev.minJacobian, normalized);
+    double condition = kMetricUndefined;
+    if (det > kTiny) {
+        const double adj = a.cross(b).lengthSqr() + b.cross(c).lengthSqr() + c.cross(a).lengthSqr();
+        condition = std::sqrt((la + lb + lc) * adj) / det / 3.0;
+    }
+    if (corner) ev.maxCondition = std::max(ev.maxCondition, condition);
+    switch (p.mode) {
+    case Mode::Untangle: ev.energy += penalty(p.sharpness, normalized); break;
+    case Mode::Shape: ev.energy += det > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled); break;
+    case Mode::Worst:
+        ev.energy += penalty(p.sharpness, scaled);
+        if (corner) ev.energy += penalty(p.sharpness, det > kTiny ? p.conditionScale / condition : -1.0);
+        break;
+    }
+}
+
+/// Hexes scored at Verdict's 9 points (8 corners and the centre).
+struct HexModel {
+    const std::vector<Hex>* hexes;
+    const std::vector<Quad>* boundary;
+    Adjacency vertexQuads; ///< vertex -> boundary quads, for the surface normal
+
+    const std::vector<Hex>& elements() const { return *hexes; }
+
+    template <typename F> void forEachEdge(const Hex& h, F&& f) const
+    {
+        for (const auto& e : kHexEdges) f(h[e[0]], h[e[1]]);
+    }
+
+    template <typename PointAt>
+    void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
+    {
+        const Hex& h = (*hexes)[e];
+        Vec3 x[8];
+        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
+        bool inverted = false;
+        scoreHexPoint((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
+                      (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
+                      (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p, ev,
+                      inverted);
+        for (int i = 0; i < 8; ++i) {
+            const auto& n = kHexCornerNeighbours[i];
+            scoreHexPoint(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, ev, inverted);
+        }
+        ev.inverted += inverted;
+    }
+
+    bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
+    {
+        return vertexNormal(v, vertexQuads, *boundary, points, n);
+    }
+};
+
+/// Quads scored at their 4 corners, signed by the centre normal (Verdict); a quad whose centre
+/// normal turns against its normal before smoothing counts as inverted.
+struct QuadModel {
+    const std::vector<Quad>* quads;
+    std::vector<Vec3> reference; ///< per quad: centre normal before smoothing
+    Adjacency vertexQuads;
+
+    const std::vector<Quad>& elements() const { return *quads; }
+
+    template <typename F> void forEachEdge(const Quad& q, F&& f) const
+    {
+        for (int c = 0; c < 4; ++c) f(q[c], q[(c + 1) % 4]);
+    }
+
+    template <typename PointAt>
+    void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
+    {
+        const Quad& q = (*quads)[e];
+        Vec3 x[4];
+        for (int i = 0; i < 4; ++i) x[i] = at(q[i]);
+        Vec3 n = (x[2] - x[0]).cross(x[3] - x[1]);
+        const double nl = n.length();
+        bool inverted = !(nl > 0) || n.dot(reference[e]) <= 0;
+        if (nl > 0) n /= nl;
+        for (int i = 0; i < 4; ++i) {
+            const Vec3 a = x[(i + 1) % 4] - x[i], b = x[(i + 3) % 4] - x[i];
+            const double area = n.dot(a.cross(b));
+            const double la = a.lengthSqr(), lb = b.lengthSqr();
+            double scaled = (la > kTiny && lb > kTiny) ? area / std::sqrt(la * lb) : -1.0;
+            if (area <= 0) inverted = true;
+            const double condition = area > kTiny ? (la + lb) / (2.0 * area) : kMetricUndefined;
+            const double normalized = area / (p.size * p.size);
+            ev.minScaled = std::min(ev.minScaled, scaled);
+            ev.minJacobian = std::min(ev.minJacobian, normalized);
+            ev.maxCondition = std::max(ev.maxCondition, condition);
+            switch (p.mode) {
+            case Mode::Untangle: ev.energy += penalty(p.sharpness, normalized); break;
+            case Mode::Shape:
+                ev.energy += area > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled);
+                break;
+            case Mode::Worst:
+                ev.energy += penalty(p.sharpness, scaled);
+                ev.energy += penalty(p.sharpness, area > kTiny ? p.conditionScale / condition : -1.0);
+                break;
+            }
+        }
+        if (inverted) ev.minScaled = std::min(ev.minScaled, -1.0);
+        ev.inverted += inverted;
+    }
+
+    bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
+    {
+        return vertexNormal(v, vertexQuads, *quads, points, n);
+    }
+};
+
+template <typename Element>
+void checkIndices(const std::vector<Element>& elements, size_t n, const char* what)
+{
+    for (const Element& e : elements)
+        for (Index v : e)
+            if (v >= n)
+                throw InputError("mesh", std::string("a ") + what + " refers to vertex " + std::to_string(v) +
+                                             " of " + std::to_string(n) + " (corrupt mesh)");
+}
+
+std::string kindCounts(const std::vector<Kind>& kind)
+{
+    size_t c[4] = {0, 0, 0, 0};
+    for (Kind k : kind) ++c[int(k)];
+    std::ostringstream os;
+    os << "vertices: " << c[0] << " free, " << c[1] << " on a surface, " << c[2] << " on a sharp edge, " << c[3]
+       << " fixed";
+    return os.str();
+}
+
+/// The passes both meshes share, with the report before and after.
+template <typename MeshT, typename Model>
+void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::vector<int> tag,
+                  Adjacency feature, const SurfaceProjector& project, const SmoothOptions& options,
+                  SmoothReport& r)
+{
+    r = SmoothReport{};
+    const QualityReport before = measureQuality(mesh, Convention::Verdict);
+    r.invertedBefore = before.inverted;
+    r.minScaledJacobianBefore = before.metrics[int(Metric::ScaledJacobian)].worst;
+    r.maxConditionBefore = before.metrics[int(Metric::Condition)].worst;
+    r.notes.push_back(kindCounts(kind));
+
+    Improver<Model> improver(model, mesh.points, std::move(kind), std::move(tag), std::move(feature), project,
+                             options);
+    r.notes.push_back(std::to_string(improver.colours()) + " vertex colours");
+    if (options.untangle) r.untanglePasses = improver.untangle(options.untanglePasses, r.moves);
+    if (options.optimize) r.passes = improver.optimize(options.iterations, options.worstPasses, r.moves);
+
+    const QualityReport after = measureQuality(mesh, Convention::Verdict);
+    r.invertedAfter = after.inverted;
+    r.minScaledJacobianAfter = after.metrics[int(Metric::ScaledJacobian)].worst;
+    r.maxConditionAfter = after.metrics[int(Metric::Condition)].worst;
+    if (r.invertedAfter)
+        r.notes.push_back(std::to_string(r.invertedAfter) +
+                          " element(s) still inverted: their vertices are fixed or boxed in by fixed ones");
+}
+
+} // namespace
+
+void smoothHexMesh(HexMesh& mesh, const SurfaceProjector& project, const SmoothOptions& options,
+                   SmoothReport* report)
+{
+    SmoothReport local;
+    SmoothReport& r = report ? *report : local;
+    const size_t n = mesh.points.size();
+    checkIndices(mesh.hexes, n, "hex");
+    checkIndices(mesh.boundary, n, "boundary quad");
+
+    std::vector<Kind> kind;
+    std::vector<int> tag;
+    Adjacency feature;
+    classifyVertices(n, mesh.boundary, mesh.boundaryTags, mesh.pointData, bool(project) && options.moveBoundary,
+                     /*interiorFree=*/true, kind, tag, feature);
+    HexModel model{&mesh.hexes, &mesh.boundary, incidentElements(mesh.boundary, n)};
+    runSmoothing(mesh, model, std::move(kind), std::move(tag), std::move(feature), project, options, r);
+}
+
+void smoothQuadMesh(QuadMesh& mesh, const SurfaceProjector& project, const SmoothOptions& options,
+                    SmoothReport* report)
+{
+    SmoothReport local;
+    SmoothReport& r = report ? *report : local;
+    const size_t n = mesh.points.size();
+    checkIndices(mesh.quads, n, "quad");
+
+    std::vector<Kind> kind;
+    std::vector<int> tag;
+    Adjacency feature;
+    classifyVertices(n, mesh.quads, mesh.tags, mesh.pointData, bool(project) && options.moveBoundary,
+                     /*interiorFree=*/false, kind, tag, feature);
+    QuadModel model{&mesh.quads, {}, incidentElements(mesh.quads, n)};
+    model.reference.reserve(mesh.quads.size());
+    for (const Quad& q : mesh.quads)
+        model.reference.push_back((mesh.points[q[2]] - mesh.points[q[0]]).cross(mesh.points[q[3]] - mesh.points[q[1]]));
+    runSmoothing(mesh, model, std::move(kind), std::move(tag), std::move(feature), project, options, r);
+}
+
+} // namespace vdbmesh

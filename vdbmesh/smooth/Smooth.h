@@ -1,0 +1,131 @@
+/// @file Smooth.h
+/// @brief Quality improvement of hex and quad meshes (METHOD.md sections 5 and 6): a buffer
+/// layer (pillowing) so no hex keeps two or more faces on the boundary, untangling of inverted
+/// elements, and optimization of the worst corner quality per vertex, with boundary vertices
+/// sliding on their surface, sharp-edge vertices on their edge and corners fixed.
+///
+/// Every move is local to one vertex, a line-searched gradient step (forward differences) on a
+/// smooth energy of the incident corners, and is kept only when that energy decreases, no
+/// incident element inverts and the worst quality bound holds:
+/// - untangling (smooth minimum of the Jacobians): the smallest incident Jacobian does not drop;
+/// - shaping (sum of squared condition numbers, METHOD.md section 5 (b)): every incident
+///   element stays above the mesh's worst scaled Jacobian at the start of the pass;
+/// - worst-first (smooth minimum of scaled Jacobians and inverse condition numbers, section 6):
+///   the smallest incident scaled Jacobian does not drop (the "smart" rule of section 5 (c)).
+/// So the mesh's minimum scaled Jacobian never decreases. Vertices are processed in colour
+/// classes (greedy colouring in vertex order; no two vertices of one colour share an element),
+/// each class in parallel, so results do not depend on the thread count.
+///
+/// Quality is measured as vdbmesh/quality does in its Verdict convention: a hex's scaled
+/// Jacobian and Jacobian at its 8 corners and its centre, its condition number at the 8 corners;
+/// a quad's corners signed by its centre normal.
+#pragma once
+
+#include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/core/Mesh.h"
+#include "vdbmesh/core/SurfaceProjector.h"
+#include "vdbmesh/core/Volume.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace vdbmesh {
+
+
+/// A projector onto the bounding surfaces of the domain that contourHexes / contourQuads mesh
+/// for @a volume and @a options (tag j = the j-th surface of that domain: the isosurface, the
+/// second isovalue, the outer sphere). A few steps x <- x - g(x) grad g / |grad g|^2 on the
+/// trilinear interpolant of the grid (exact for the sphere). The projector keeps the grid
+/// alive (it holds the volume's grid pointer); it throws InputError for impossible options,
+/// as makeDomain does. A tag outside the domain's surfaces returns the point unchanged.
+SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions& options);
+
+struct BufferLayerOptions {
+    /// The inner twin of a boundary vertex sits this fraction of the local element size (mean
+    /// length of the boundary edges at the vertex) inside, along the inward vertex normal.
+    double thickness = 0.4;
+    /// Where a twin would make an element invalid (its scaled Jacobian at a corner or the
+    /// centre at or below minValidCorner), its offset is halved, at most this many times.
+    int maxHalvings = 16;
+    double minValidCorner = 1e-3;
+};
+
+struct BufferLayerReport {
+    size_t twins = 0;        ///< boundary vertices that got an inner twin (= new vertices)
+    size_t newHexes = 0;     ///< one per boundary quad
+    size_t thinned = 0;      ///< twins whose offset had to be reduced to keep elements valid
+    size_t invalid = 0;      ///< hexes left with a corner at or below minValidCorner
+    std::vector<std::string> notes;
+};
+
+/// Inserts a buffer layer (pillowing, Mitchell & Tautges 1995): every boundary vertex v gets an
+/// inner twin v' (moved inward along the vertex normal), every hex that used v uses v', and every
+/// boundary quad (v1..v4) becomes the hex (v1'..v4', v1..v4) whose top face is that quad. The
+/// boundary (vertices, quads, tags, surfaces) is unchanged, the mesh stays conforming, and no hex
+/// has two or more faces on the boundary. Works for any number of boundary surfaces.
+///
+/// Point arrays are carried over, the twin taking its original's value, except "surface" (-1
+/// for twins: they are interior) and "feature_rank" (0 for twins). Cell arrays are dropped
+/// (they described the old hexes). Twin positions are checked: where an element would be
+/// invalid, the twins' offsets are reduced (see BufferLayerOptions).
+/// @param mesh  a hex mesh with outward boundary quads, each a face of exactly one hex
+HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options = {},
+                          BufferLayerReport* report = nullptr);
+
+struct SmoothOptions {
+    /// Shape passes at most: each moves every active vertex up to innerSteps gradient steps
+    /// down the sum of squared condition numbers of its corners. A phase stops early when a
+    /// pass moves nothing; after the first pass only vertices near a moved one are active.
+    int iterations = 50;
+    /// Worst-first passes at most, after the shape passes: the same steps on a smooth minimum
+    /// of the incident corner qualities (see sharpness), which lifts the worst corners.
+    int worstPasses = 10;
+    /// The condition number the optimizer aims under: above it, a move must not increase the
+    /// local worst condition number; below it, condition may trade for scaled Jacobian.
+    double targetCondition = 3.0;
+    /// The scaled Jacobian the optimizer aims at: the objective weighs a corner's condition
+    /// number kappa as targetScaledJacobian * targetCondition / kappa next to its scaled
+    /// Jacobian, so both targets weigh the same.
+    double targetScaledJacobian = 0.6;
+    bool untangle = true;      ///< remove inverted elements first (Laplacian, then max-min Jacobian)
+    bool optimize = true;      ///< then maximize the worst incident corner quality per vertex
+    int untanglePasses = 100;  ///< passes of the untangler at most
+    int innerSteps = 3;        ///< line-searched gradient steps per vertex and pass
+    /// Sharpness of the smooth minimum the gradient follows: sum_k exp(-sharpness * q_k) over
+    /// the incident corner qualities q_k. Larger follows the true worst more closely.
+    double sharpness = 30.0;
+    /// A vertex whose incident corners all have a scaled Jacobian above this and condition
+    /// below skipCondition is left alone (the structured interior of a contoured mesh).
+    double skipAbove = 0.98;
+    double skipCondition = 1.05;
+    /// A move shorter than this fraction of the local size is kept but does not count: it
+    /// neither keeps a phase going nor wakes the neighbours for the next pass.
+    double activeMove = 1e-3;
+    bool moveBoundary = true;  ///< let boundary vertices slide on their surface (else fixed)
+};
+
+struct SmoothReport {
+    size_t invertedBefore = 0, invertedAfter = 0;              ///< elements with Jacobian <= 0
+    double minScaledJacobianBefore = 0, minScaledJacobianAfter = 0; ///< Verdict convention
+    double maxConditionBefore = 0, maxConditionAfter = 0;      ///< kMetricUndefined if inverted
+    int untanglePasses = 0;    ///< untangling passes run
+    int passes = 0;            ///< optimization passes run
+    size_t moves = 0;          ///< vertex moves longer than activeMove (all passes)
+    std::vector<std::string> notes;
+};
+
+/// Untangles and optimizes a hex mesh in place (see the file comment). Boundary vertices (those
+/// of the boundary quads) slide on surface `boundaryTags` of their quads through @a project:
+/// "feature_rank" 1 (or no such array) in the tangent plane, 2 along the line of the
+/// neighbouring feature vertices, 3 fixed; a vertex on quads of two surfaces is fixed. Topology,
+/// boundary and arrays are unchanged; only points move.
+/// @param project  may be empty (boundary vertices then stay fixed)
+void smoothHexMesh(HexMesh& mesh, const SurfaceProjector& project, const SmoothOptions& options = {},
+                   SmoothReport* report = nullptr);
+
+/// The same for a quad surface: every vertex slides on surface `tags` of its quads.
+void smoothQuadMesh(QuadMesh& mesh, const SurfaceProjector& project, const SmoothOptions& options = {},
+                    SmoothReport* report = nullptr);
+
+} // namespace vdbmesh
