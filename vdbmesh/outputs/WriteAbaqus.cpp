@@ -83,7 +83,7 @@ void writeNodes(std::ostream& os, const std::vector<Vec3>& points)
         putInt(os, i + 1);
         for (int k = 0; k < 3; ++k) {
             os << ", ";
-            putNumber(os, points[i][k]);
+            putFixedWidthNumber(os, points[i][k]);
         }
         os << '\n';
     }

@@ -59,6 +59,16 @@ inline void putNumber(std::ostream& os, double v)
     os.write(buf, res.ptr - buf);
 }
 
+/// Appends @a v in at most 20 characters, the width of a real field in Abaqus / CalculiX input
+/// (ccx reads a longer number wrongly or not at all): 13 significant digits, which is at most
+/// sign, 13 digits, point and a 3-digit exponent.
+inline void putFixedWidthNumber(std::ostream& os, double v)
+{
+    char buf[40];
+    const auto res = std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::general, 13);
+    os.write(buf, res.ptr - buf);
+}
+
 /// Appends an integer as text (locale independent).
 template<typename Int>
 inline void putInt(std::ostream& os, Int v)

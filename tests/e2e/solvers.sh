@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Real clients on real vdbmesh output: a smoothed hex mesh of a sphere level set made by
+# vdb_tool is read by Gmsh (all Jacobians positive) and solved on by CalculiX (patch test).
+set -euo pipefail
+VDBMESH=$1
+SRC=$2
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+PY=/usr/bin/python3
+vdb_tool -sphere r=1 voxel=0.1 -write "$T/sphere.vdb" >/dev/null
+"$VDBMESH" -read "$T/sphere.vdb" -hex -smooth -quality -write "$T/mesh.inp" "$T/mesh.msh" "$T/mesh.vtk" >"$T/log.txt" 2>&1 \
+  || { cat "$T/log.txt"; exit 1; }
+# CalculiX reads real fields of at most 20 characters.
+long=$(awk '/^\*NODE/{f=1;next} /^\*/{f=0} f' "$T/mesh.inp" | tr ',' '\n' | awk '{gsub(/ /,"")} length($0)>20' | head -1)
+[ -z "$long" ] || { echo "mesh.inp has a field wider than 20 characters: $long"; exit 1; }
+for f in mesh.msh mesh.vtk; do
+  cat > "$T/check.geo" <<GEO
+Merge "$f";
+Plugin(AnalyseMeshQuality).JacobianDeterminant = 1;
+Plugin(AnalyseMeshQuality).DimensionOfElements = 3;
+Plugin(AnalyseMeshQuality).CreateView = 0;
+Plugin(AnalyseMeshQuality).Run;
+GEO
+  out=$(cd "$T" && gmsh -0 -nopopup check.geo 2>&1)
+  minj=$(echo "$out" | sed -n 's/.*minJ *= *\([-+0-9.eE]*\),.*/\1/p' | head -1)
+  [ -n "$minj" ] || { echo "gmsh gave no Jacobian report for $f:"; echo "$out" | tail -20; exit 1; }
+  "$PY" -c "import sys; sys.exit(0 if float('$minj') > 0 else 1)" \
+    || { echo "gmsh: $f has a non-positive Jacobian (minJ=$minj)"; exit 1; }
+  echo "gmsh reads $f: minJ=$minj"
+done
+"$PY" "$SRC/tests/e2e/patch_test.py" "$T"
