@@ -319,25 +319,7 @@ void Tool::reportContour(const ContourReport& report)
 void Tool::doQuad(const ParsedAction& a)
 {
     const ContourOptions options = contourOptions(a);
-    const RefineCriteria criteria = refineCriteria(a, mDry);
-    VolumeItem& source = volumeAt(a);
-    MeshItem item;
-    item.label = "quads of " + source.label;
-    item.volume = source.volume;
-    item.options = options;
-    if (!mDry) {
-        ContourReport report;
-        item.quad = std::make_shared<QuadMesh>(contourQuads(*source.volume, options, &report));
-        reportContour(report);
-        if (criteria.kind != RefineCriteria::Kind::None) {
-            AdaptReport ar;
-            const double iso = options.iso ? *options.iso : requireIso(*source.volume);
-            *item.quad = adaptQuads(*item.quad, criteria, *source.volume, iso,
-                                    isosurfaceProjector(*source.volume, options), &ar);
-            reportAdapt(ar);
-        }
-    }
-    mMeshes.push_back(std::move(item));
+    pushMesh(a, options, false);
 }
 
 void Tool::doHex(const ParsedAction& a)
@@ -363,24 +345,37 @@ void Tool::doHex(const ParsedAction& a)
     if (options.iso && options.iso2 && *options.iso == *options.iso2) {
         throw UsageError("-hex: iso= and iso2= are equal: the interval volume is empty");
     }
+    pushMesh(a, options, true);
+}
+
+/// Contours the volume, refines it by err= if asked, and pushes the mesh.
+void Tool::pushMesh(const ParsedAction& a, const ContourOptions& options, bool hex)
+{
     const RefineCriteria criteria = refineCriteria(a, mDry);
     VolumeItem& source = volumeAt(a);
     MeshItem item;
-    item.isHex = true;
-    item.label = "hexes of " + source.label;
+    item.isHex = hex;
+    item.label = (hex ? "hexes of " : "quads of ") + source.label;
     item.volume = source.volume;
     item.options = options;
     if (!mDry) {
         ContourReport report;
-        item.hex = std::make_shared<HexMesh>(contourHexes(*source.volume, options, &report));
-        reportContour(report);
-        if (criteria.kind != RefineCriteria::Kind::None) {
-            AdaptReport ar;
-            const double iso = options.iso ? *options.iso : requireIso(*source.volume);
-            *item.hex = adaptHexes(*item.hex, criteria, *source.volume, iso,
-                                   isosurfaceProjector(*source.volume, options), &ar);
-            reportAdapt(ar);
+        const bool adapt = criteria.kind != RefineCriteria::Kind::None;
+        const double iso = options.iso ? *options.iso : requireIso(*source.volume);
+        AdaptReport ar;
+        if (hex) {
+            item.hex = std::make_shared<HexMesh>(contourHexes(*source.volume, options, &report));
+            if (adapt)
+                *item.hex = adaptHexes(*item.hex, criteria, *source.volume, iso,
+                                       isosurfaceProjector(*source.volume, options), &ar);
+        } else {
+            item.quad = std::make_shared<QuadMesh>(contourQuads(*source.volume, options, &report));
+            if (adapt)
+                *item.quad = adaptQuads(*item.quad, criteria, *source.volume, iso,
+                                        isosurfaceProjector(*source.volume, options), &ar);
         }
+        reportContour(report);
+        if (adapt) reportAdapt(ar);
     }
     mMeshes.push_back(std::move(item));
 }

@@ -78,6 +78,7 @@ private:
     void reportContour(const ContourReport& report);
     void reportAdapt(const AdaptReport& report);
     void doSmooth(const ParsedAction& a);
+    void pushMesh(const ParsedAction& a, const ContourOptions& options, bool hex);
 
     std::vector<ParsedAction> mPipeline;
     std::ostream& mOut;
