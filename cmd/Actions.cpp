@@ -117,7 +117,8 @@ std::vector<ActionSpec> makeActions()
         {{"quality"}, "Print element quality and store per-element metrics on the mesh",
          {geoOption(), opt("convention", T::Choice, "corner",
                            "corner: worst corner (METHOD.md); verdict: Verdict's hex rules",
-                           {"corner", "verdict"})},
+                           {"corner", "verdict"}),
+          opt("hist", T::String, "", "also draw the four histograms (the paper's Fig. 16) into FILE.svg")},
          ""},
         {{"write", "o"}, "Write the mesh to each file (format by extension); a .txt file "
                          "gets the pipeline as a config file",

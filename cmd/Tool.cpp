@@ -415,6 +415,9 @@ void Tool::doSmooth(const ParsedAction& a)
 void Tool::doQuality(const ParsedAction& a)
 {
     MeshItem& item = meshAt(a);
+    const std::string hist = a.getString("hist");
+    if (!hist.empty() && lowerExtension(hist) != ".svg")
+        throw UsageError("-quality: hist=" + hist + ": histograms are written as .svg pictures");
     if (mDry) return;
     const Convention c =
         a.getString("convention") == "verdict" ? Convention::Verdict : Convention::WorstCorner;
@@ -424,6 +427,10 @@ void Tool::doQuality(const ParsedAction& a)
     auto& cellData = item.isHex ? item.hex->cellData : item.quad->cellData;
     for (auto& array : arrays) setArray(cellData, std::move(array));
     mOut << item.label << ":\n" << formatQualityTable(report) << std::flush;
+    if (!hist.empty()) {
+        writeHistogramSvg(hist, report);
+        mWritten.push_back(hist);
+    }
 }
 
 void Tool::doWrite(const ParsedAction& a)
