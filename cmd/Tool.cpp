@@ -415,7 +415,7 @@ void Tool::doSmooth(const ParsedAction& a)
 void Tool::doQuality(const ParsedAction& a)
 {
     MeshItem& item = meshAt(a);
-    const std::string hist = a.getString("hist");
+    const std::string hist = a.isSet("hist") ? a.getString("hist") : std::string();
     if (!hist.empty() && lowerExtension(hist) != ".svg")
         throw UsageError("-quality: hist=" + hist + ": histograms are written as .svg pictures");
     if (mDry) return;
