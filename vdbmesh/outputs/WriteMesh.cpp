@@ -27,7 +27,7 @@ std::vector<int> distinctTags(const std::vector<int>& tags, size_t count)
 
 namespace {
 
-enum class Format { Vtu, Vtk, Msh, Inp, Medit, Obj, Ply };
+enum class Format { Vtu, Vtk, Msh, Inp, Medit, Exodus, Obj, Ply };
 
 struct FormatEntry {
     const char* extension;
@@ -37,6 +37,9 @@ struct FormatEntry {
 // In the order of preference the documentation gives.
 constexpr FormatEntry kFormats[] = {{".vtu", Format::Vtu}, {".vtk", Format::Vtk},
     {".msh", Format::Msh}, {".inp", Format::Inp}, {".mesh", Format::Medit},
+#ifdef VDBMESH_HAVE_EXODUS
+    {".exo", Format::Exodus},
+#endif
     {".obj", Format::Obj}, {".ply", Format::Ply}};
 
 std::string joined(const std::vector<std::string>& items)
@@ -60,6 +63,12 @@ Format formatOf(const std::string& path, bool hex)
         [](unsigned char c) { return char(std::tolower(c)); });
     for (const auto& entry : kFormats)
         if (ext == entry.extension) return entry.format;
+#ifndef VDBMESH_HAVE_EXODUS
+    // Known but optional: say how to get it rather than calling it unknown.
+    if (ext == ".exo")
+        throw InputError(path, "this build has no Exodus II support"
+                               " (install libexodusii-dev and rebuild)");
+#endif
     throw InputError(path, "unknown mesh format '" + ext + "' (use one of " + supported + ")");
 }
 
@@ -128,6 +137,10 @@ void writeMesh(const std::string& path, const HexMesh& mesh)
     checkTags(path, mesh.boundaryTags, mesh.boundary.size());
     checkArrays(path, mesh.cellData, mesh.hexes.size(), "cell");
     checkArrays(path, mesh.pointData, mesh.points.size(), "point");
+#ifdef VDBMESH_HAVE_EXODUS
+    // The Exodus library writes by file name, through its own temporary.
+    if (format == Format::Exodus) return outputs::writeExodus(path, mesh);
+#endif
 
     AtomicFile file(path);
     switch (format) {
@@ -136,6 +149,7 @@ void writeMesh(const std::string& path, const HexMesh& mesh)
     case Format::Msh: outputs::writeGmsh(file, mesh); break;
     case Format::Inp: outputs::writeAbaqus(file, mesh); break;
     case Format::Medit: outputs::writeMedit(file, mesh); break;
+    case Format::Exodus: break; // written above
     case Format::Obj: outputs::writeObj(file, boundarySurface(mesh)); break;
     case Format::Ply: outputs::writePly(file, boundarySurface(mesh)); break;
     }
@@ -150,6 +164,10 @@ void writeMesh(const std::string& path, const QuadMesh& mesh)
     checkTags(path, mesh.tags, mesh.quads.size());
     checkArrays(path, mesh.cellData, mesh.quads.size(), "cell");
     checkArrays(path, mesh.pointData, mesh.points.size(), "point");
+#ifdef VDBMESH_HAVE_EXODUS
+    // The Exodus library writes by file name, through its own temporary.
+    if (format == Format::Exodus) return outputs::writeExodus(path, mesh);
+#endif
 
     AtomicFile file(path);
     switch (format) {
@@ -158,6 +176,7 @@ void writeMesh(const std::string& path, const QuadMesh& mesh)
     case Format::Msh: outputs::writeGmsh(file, mesh); break;
     case Format::Inp: outputs::writeAbaqus(file, mesh); break;
     case Format::Medit: outputs::writeMedit(file, mesh); break;
+    case Format::Exodus: break; // written above
     case Format::Obj: outputs::writeObj(file, mesh); break;
     case Format::Ply: outputs::writePly(file, mesh); break;
     }

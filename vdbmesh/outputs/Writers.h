@@ -34,6 +34,13 @@ void writeMedit(AtomicFile& file, const QuadMesh& mesh);
 void writeObj(AtomicFile& file, const QuadMesh& mesh);
 void writePly(AtomicFile& file, const QuadMesh& mesh);
 
+#ifdef VDBMESH_HAVE_EXODUS
+/// Exodus II: the Exodus library writes the file by name, so these take the final path and
+/// go through their own AtomicFile's temporary name (WriteExodus.cpp).
+void writeExodus(const std::string& path, const HexMesh& mesh);
+void writeExodus(const std::string& path, const QuadMesh& mesh);
+#endif
+
 // ---- shared helpers -------------------------------------------------------------------------
 
 /// Tag of quad @a i, 0 when the mesh has no tags (validated non-negative by writeMesh).
