@@ -42,7 +42,7 @@ std::vector<OptionSpec> refineOptions()
     return {opt("err", T::Choice, "none", "what flags cells for refinement",
                 {"none", "feature", "roi", "field"}),
             opt("eps", T::Double, "0.4", "err=feature: tolerance (voxels)"),
-            opt("roi", T::List, "", "err=roi: regions box:x0,y0,z0,x1,y1,z1 or sphere:x,y,z,r (world)"),
+            opt("roi", T::String, "", "err=roi: regions box:x0,y0,z0,x1,y1,z1 or sphere:x,y,z,r (world), several joined by ';'"),
             opt("mask", T::String, "", "err=roi: a .vdb whose active voxels are the region"),
             opt("field", T::String, "", "err=field: a scalar .vdb error field (world space)"),
             opt("threshold", T::Double, "0", "err=field: refine where the field exceeds this"),

@@ -273,8 +273,11 @@ RefineCriteria refineCriteria(const ParsedAction& a, bool dry)
     } else if (err == "roi") {
         if (!hasRoi) throw UsageError("-" + a.name() + ": err=roi needs roi=box:... / sphere:... or mask=FILE.vdb");
         c.kind = RefineCriteria::Kind::Roi;
-        if (a.isSet("roi"))
-            for (const std::string& spec : a.getList("roi")) addRegionOfInterest(c, spec);
+        if (a.isSet("roi")) {
+            std::stringstream specs(a.getString("roi"));
+            for (std::string spec; std::getline(specs, spec, ';');)
+                if (!spec.empty()) addRegionOfInterest(c, spec);
+        }
         if (a.isSet("mask") && !dry) c.mask = readMaskGrid(a.getString("mask"));
     } else if (err == "field") {
         if (!a.isSet("field")) throw UsageError("-" + a.name() + ": err=field needs field=FILE.vdb");
