@@ -156,6 +156,25 @@ TEST(ReadItk, MetaImageAttachedAndDetached)
     EXPECT_NE(msg.find("lost.mhd"), std::string::npos) << msg;
 }
 
+TEST(ReadItk, DicomSeriesFromPydicom)
+{
+    const std::string dir = scratch("dicom_series");
+    std::filesystem::remove_all(dir);
+    const std::string script = std::string(VDBMESH_SOURCE_DIR) + "/tests/inputs/write_dicom_series.py";
+    ASSERT_EQ(run("/usr/bin/python3 '" + script + "' '" + dir + "'"), 0)
+        << "/usr/bin/python3 with pydicom (Debian python3-pydicom) is needed";
+    const Volume v = readVolume(dir);
+    EXPECT_EQ(v.grid->activeVoxelCount(), 5u * 3u * 4u);
+    for (int z = 0; z < 4; ++z)
+        for (int y = 0; y < 3; ++y)
+            for (int x = 0; x < 5; ++x) EXPECT_EQ(at(v, x, y, z), float(x + 10 * y + 100 * z));
+    // Columns 0.25 mm apart along x, rows 0.5 mm along y, slices 2 mm along z from (-3, 4, 7).
+    expectWorld(v, openvdb::Coord(0, 0, 0), Vec3(-3.0, 4.0, 7.0));
+    expectWorld(v, openvdb::Coord(4, 2, 3), Vec3(-3.0 + 4 * 0.25, 4.0 + 2 * 0.5, 7.0 + 3 * 2.0));
+    EXPECT_EQ(v.inside, Inside::Above);
+    EXPECT_FALSE(v.iso);
+}
+
 TEST(ReadItk, DirectoryWithoutDicomIsAnError)
 {
     const std::string dir = scratch("nodicom");
