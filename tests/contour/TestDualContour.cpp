@@ -5,6 +5,8 @@
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/inputs/Samples.h"
 
+#include <openvdb/tools/SignedFloodFill.h>
+
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -245,4 +247,46 @@ TEST(DualContour, EdgeAndCornerContactsAreRepaired)
         const QuadMesh quads = contourQuads(v, ContourOptions{});
         EXPECT_TRUE(test::checkSurface(quads.quads).manifold);
     }
+}
+
+TEST(DualContour, AnisotropicSpacingIsMeshedInWorldSpace)
+{
+    // A unit sphere sampled with voxels 0.04 x 0.08 x 0.06: exact distances, world-space transform.
+    const Vec3 spacing(0.04, 0.08, 0.06);
+    auto grid = openvdb::FloatGrid::create(float(3 * spacing.y()));
+    openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+    m.preScale(spacing);
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    auto acc = grid->getAccessor();
+    const double band = 3 * spacing.y();
+    for (int k = -20; k <= 20; ++k)
+        for (int j = -15; j <= 15; ++j)
+            for (int i = -30; i <= 30; ++i) {
+                const Vec3 w = grid->indexToWorld(openvdb::Coord(i, j, k));
+                const double d = w.length() - 1.0;
+                if (std::abs(d) < band) acc.setValue(openvdb::Coord(i, j, k), float(d));
+            }
+    openvdb::tools::signedFloodFill(grid->tree());
+    Volume v;
+    v.grid = grid;
+    v.iso = 0.0;
+    v.source = "anisotropic sphere";
+    const HexMesh mesh = contourHexes(v, ContourOptions{});
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 2);
+    EXPECT_NEAR(test::hexVolume(mesh) / (4.0 / 3.0 * M_PI), 1.0, 0.01);
+    double sum = 0;
+    size_t n = 0;
+    std::vector<char> seen(mesh.points.size(), 0);
+    for (const Quad& q : mesh.boundary)
+        for (Index i : q)
+            if (!seen[i]) {
+                seen[i] = 1;
+                sum += std::abs(mesh.points[i].length() - 1.0);
+                ++n;
+            }
+    // In voxels of the grid's mean size (the cube root of the voxel volume).
+    const double voxel = std::cbrt(spacing.x() * spacing.y() * spacing.z());
+    EXPECT_LT(sum / double(n) / voxel, 0.05) << "mean world distance to the sphere";
 }
