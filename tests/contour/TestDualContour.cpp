@@ -28,19 +28,7 @@ Sample sample(const std::string& name, double voxel)
 std::pair<double, double> boundaryDistance(const Sample& s, const std::vector<Vec3>& points,
                                            const std::vector<Quad>& quads, double voxel)
 {
-    std::vector<char> used(points.size(), 0);
-    for (const Quad& q : quads)
-        for (Index v : q) used[v] = 1;
-    double sum = 0, worst = 0;
-    size_t n = 0;
-    for (size_t v = 0; v < points.size(); ++v) {
-        if (!used[v]) continue;
-        const double d = std::abs(s.distance(points[v])) / voxel;
-        sum += d;
-        worst = std::max(worst, d);
-        ++n;
-    }
-    return {sum / double(n), worst};
+    return test::surfaceDistance(points, quads, s.distance, voxel);
 }
 
 void expectClosedManifold(const std::vector<Quad>& quads, long euler, size_t components = 1)

@@ -3,6 +3,7 @@
 /// vertices to the exact surface, and a one-line quality summary.
 #pragma once
 
+#include "support/MeshChecks.h"
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/inputs/Samples.h"
 #include "vdbmesh/quality/Quality.h"
@@ -27,19 +28,7 @@ inline Sample smoothSample(const std::string& name, double voxel)
 inline std::pair<double, double> surfaceDistance(const Sample& s, const std::vector<Vec3>& points,
                                                  const std::vector<Quad>& quads, double voxel)
 {
-    std::vector<char> used(points.size(), 0);
-    for (const Quad& q : quads)
-        for (Index v : q) used[v] = 1;
-    double sum = 0, worst = 0;
-    size_t n = 0;
-    for (size_t v = 0; v < points.size(); ++v) {
-        if (!used[v]) continue;
-        const double d = std::abs(s.distance(points[v])) / voxel;
-        sum += d;
-        worst = std::max(worst, d);
-        ++n;
-    }
-    return {n ? sum / double(n) : 0.0, worst};
+    return test::surfaceDistance(points, quads, s.distance, voxel);
 }
 
 /// One table row: vertices, elements, best/average/worst of scaled Jacobian, condition and

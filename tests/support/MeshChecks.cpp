@@ -3,6 +3,7 @@
 #include "vdbmesh/core/ElementGeometry.h"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <map>
 #include <numeric>
@@ -164,6 +165,24 @@ double enclosedVolume(const std::vector<Vec3>& points, const std::vector<Quad>& 
         v += a.dot(b.cross(c)) + a.dot(c.cross(d));
     }
     return v / 6.0;
+}
+
+std::pair<double, double> surfaceDistance(const std::vector<Vec3>& points, const std::vector<Quad>& quads,
+                                          const std::function<double(const Vec3&)>& distance, double unit)
+{
+    std::vector<char> used(points.size(), 0);
+    for (const Quad& q : quads)
+        for (Index v : q) used[v] = 1;
+    double sum = 0, worst = 0;
+    size_t n = 0;
+    for (size_t v = 0; v < points.size(); ++v) {
+        if (!used[v]) continue;
+        const double d = std::abs(distance(points[v])) / unit;
+        sum += d;
+        worst = std::max(worst, d);
+        ++n;
+    }
+    return {n ? sum / double(n) : 0.0, worst};
 }
 
 double hexVolume(const HexMesh& mesh)

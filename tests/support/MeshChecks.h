@@ -6,7 +6,9 @@
 
 #include "vdbmesh/core/Mesh.h"
 
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vdbmesh {
@@ -36,6 +38,11 @@ HexCheck checkHexes(const HexMesh& mesh);
 /// Volume enclosed by an outward-oriented closed quad surface (divergence theorem, each quad
 /// split into two triangles).
 double enclosedVolume(const std::vector<Vec3>& points, const std::vector<Quad>& quads);
+
+/// Mean and max |distance(x)| / @a unit over the vertices the quads use (e.g. a sample's exact
+/// signed distance, in voxels).
+std::pair<double, double> surfaceDistance(const std::vector<Vec3>& points, const std::vector<Quad>& quads,
+                                          const std::function<double(const Vec3&)>& distance, double unit);
 
 /// Sum of hex volumes (each hex split into tetrahedra along its diagonal).
 double hexVolume(const HexMesh& mesh);
