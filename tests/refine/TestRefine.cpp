@@ -25,27 +25,10 @@ using namespace vdbmesh;
 
 namespace {
 
-/// An n x n x n block of unit cubes with its outward boundary quads (tag 0).
+/// The unit block with a cell array and a point array, to follow through refinement.
 HexMesh block(int n)
 {
-    HexMesh m;
-    auto id = [n](int i, int j, int k) { return Index((k * (n + 1) + j) * (n + 1) + i); };
-    for (int k = 0; k <= n; ++k)
-        for (int j = 0; j <= n; ++j)
-            for (int i = 0; i <= n; ++i) m.points.push_back(Vec3(i, j, k));
-    for (int k = 0; k < n; ++k)
-        for (int j = 0; j < n; ++j)
-            for (int i = 0; i < n; ++i) {
-                const Hex h{id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
-                            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
-                m.hexes.push_back(h);
-                const bool outside[6] = {k == 0, k == n - 1, j == 0, i == n - 1, j == n - 1, i == 0};
-                for (int f = 0; f < 6; ++f)
-                    if (outside[f])
-                        m.boundary.push_back({h[kHexFaces[f][0]], h[kHexFaces[f][1]], h[kHexFaces[f][2]],
-                                              h[kHexFaces[f][3]]});
-            }
-    m.boundaryTags.assign(m.boundary.size(), 0);
+    HexMesh m = test::unitBlock(n);
     DataArray material{"material", 1, {}};
     for (size_t h = 0; h < m.hexes.size(); ++h) material.values.push_back(double(h % 3));
     m.cellData.push_back(material);

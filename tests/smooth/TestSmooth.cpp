@@ -17,32 +17,6 @@ using namespace vdbmesh;
 
 namespace {
 
-/// A structured block of n^3 unit hexes with its outward boundary quads.
-HexMesh block(int n)
-{
-    HexMesh mesh;
-    const int m = n + 1;
-    auto id = [m](int i, int j, int k) { return Index((k * m + j) * m + i); };
-    for (int k = 0; k < m; ++k)
-        for (int j = 0; j < m; ++j)
-            for (int i = 0; i < m; ++i) mesh.points.emplace_back(i, j, k);
-    for (int k = 0; k < n; ++k)
-        for (int j = 0; j < n; ++j)
-            for (int i = 0; i < n; ++i) {
-                const Hex h{id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
-                            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
-                mesh.hexes.push_back(h);
-                // A face is on the boundary when the block ends beyond it.
-                const bool out[6] = {k == 0, k == n - 1, j == 0, i == n - 1, j == n - 1, i == 0};
-                for (int f = 0; f < 6; ++f)
-                    if (out[f])
-                        mesh.boundary.push_back(Quad{h[kHexFaces[f][0]], h[kHexFaces[f][1]], h[kHexFaces[f][2]],
-                                                     h[kHexFaces[f][3]]});
-            }
-    mesh.boundaryTags.assign(mesh.boundary.size(), 0);
-    return mesh;
-}
-
 /// Moves every interior point of @a mesh by up to @a amplitude in each coordinate, from a fixed
 /// seed (the raw 32-bit generator output, so the same on every platform).
 void perturbInterior(HexMesh& mesh, double amplitude, unsigned seed)
@@ -122,7 +96,7 @@ const Smoothed& smoothed(const std::string& name)
 
 TEST(BufferLayer, BlockKeepsBoundaryAndConformity)
 {
-    const HexMesh mesh = block(3);
+    const HexMesh mesh = test::unitBlock(3);
     BufferLayerReport r;
     const HexMesh layered = insertBufferLayer(mesh, BufferLayerOptions{}, &r);
     expectValidHexMesh(layered);
@@ -193,7 +167,7 @@ TEST(BufferLayer, SphereAndExteriorTwoSurfaces)
 
 TEST(Untangle, RandomlyTangledBlockIsUntangled)
 {
-    HexMesh mesh = block(6);
+    HexMesh mesh = test::unitBlock(6);
     perturbInterior(mesh, 0.75, 12345u);
     const QualityReport before = measureQuality(mesh, Convention::Verdict);
     ASSERT_GT(before.inverted, 5u) << "the perturbation must tangle the block for this test to mean anything";
@@ -212,7 +186,7 @@ TEST(Untangle, RandomlyTangledBlockIsUntangled)
     EXPECT_GE(r2.minScaledJacobianAfter, r2.minScaledJacobianBefore);
     EXPECT_GT(r2.minScaledJacobianAfter, 0.5);
     // The fixed boundary did not move.
-    const HexMesh original = block(6);
+    const HexMesh original = test::unitBlock(6);
     for (const Quad& q : mesh.boundary)
         for (Index v : q) EXPECT_EQ(mesh.points[v], original.points[v]);
 }
@@ -220,7 +194,7 @@ TEST(Untangle, RandomlyTangledBlockIsUntangled)
 TEST(Smooth, NeverLowersTheWorstScaledJacobian)
 {
     // A valid but poor block, and meshes where the optimizer can only do a little.
-    HexMesh mesh = block(5);
+    HexMesh mesh = test::unitBlock(5);
     perturbInterior(mesh, 0.2, 777u);
     ASSERT_EQ(measureQuality(mesh, Convention::Verdict).inverted, 0u);
     for (int iterations : {1, 3, 20}) {

@@ -26,6 +26,31 @@ uint64_t edgeKey(Index a, Index b) { return (uint64_t(std::min(a, b)) << 32) | s
 
 } // namespace
 
+HexMesh unitBlock(int n)
+{
+    HexMesh mesh;
+    const int m = n + 1;
+    auto id = [m](int i, int j, int k) { return Index((k * m + j) * m + i); };
+    for (int k = 0; k < m; ++k)
+        for (int j = 0; j < m; ++j)
+            for (int i = 0; i < m; ++i) mesh.points.emplace_back(i, j, k);
+    for (int k = 0; k < n; ++k)
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) {
+                const Hex h{id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
+                            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
+                mesh.hexes.push_back(h);
+                // A face is on the boundary when the block ends beyond it (kHexFaces order).
+                const bool out[6] = {k == 0, k == n - 1, j == 0, i == n - 1, j == n - 1, i == 0};
+                for (int f = 0; f < 6; ++f)
+                    if (out[f])
+                        mesh.boundary.push_back(Quad{h[kHexFaces[f][0]], h[kHexFaces[f][1]], h[kHexFaces[f][2]],
+                                                     h[kHexFaces[f][3]]});
+            }
+    mesh.boundaryTags.assign(mesh.boundary.size(), 0);
+    return mesh;
+}
+
 SurfaceCheck checkSurface(const std::vector<Quad>& quads)
 {
     SurfaceCheck r;

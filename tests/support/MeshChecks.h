@@ -23,6 +23,10 @@ struct SurfaceCheck {
     std::string problem;     ///< first problem found, for messages
 };
 
+/// An n x n x n block of unit cubes (points on the integer lattice, x fastest) with its
+/// outward boundary quads, all tag 0.
+HexMesh unitBlock(int n);
+
 /// Checks a quad surface (only vertices used by quads count).
 SurfaceCheck checkSurface(const std::vector<Quad>& quads);
 
