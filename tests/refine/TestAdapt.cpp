@@ -1,5 +1,5 @@
 // What drives adaptivity: regions of interest refine inside and nowhere else; the feature error
-// refines where the coarse cells miss the shape, and pays off against uniform refinement.
+// refines where the coarse cells miss the shape (its count against uniform meshes is printed).
 #include "support/MeshChecks.h"
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/smooth/Smooth.h"
@@ -16,18 +16,6 @@
 using namespace vdbmesh;
 
 namespace {
-
-/// Largest distance (in voxels) of the boundary quads' centres to the exact surface.
-double surfaceError(const Sample& s, const std::vector<Vec3>& points, const std::vector<Quad>& quads,
-                    double voxel)
-{
-    double worst = 0;
-    for (const Quad& q : quads) {
-        const Vec3 c = 0.25 * (points[q[0]] + points[q[1]] + points[q[2]] + points[q[3]]);
-        worst = std::max(worst, std::abs(s.distance(c)) / voxel);
-    }
-    return worst;
-}
 
 void expectValid(const HexMesh& mesh)
 {
