@@ -72,39 +72,37 @@ SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTre
 LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
                                 int maxLevel)
 {
-    LevelChoice choice;
-    std::ostringstream why;
-    for (int k = 0; k < maxLevel; ++k) {
+    auto pointsAt = [&](int level) {
         ContourOptions o = options;
-        o.level = k;
-        const Domain domain = makeDomain(volume, o, hexMesh);
-        const openvdb::MaskTree::Ptr points = materialPoints(domain, Voxelize::Boundary);
-        const openvdb::MaskTree::Ptr surface = surfacePoints(*points);
+        o.level = level;
+        return materialPoints(makeDomain(volume, o, hexMesh), Voxelize::Boundary);
+    };
+    auto chosen = [](int level, const std::string& why) { return LevelChoice{level, why}; };
+    // Each level's points serve twice: as the coarser of one pair, then the finer of the next.
+    openvdb::MaskTree::Ptr points = pointsAt(0);
+    for (int k = 0; k < maxLevel; ++k) {
+        openvdb::MaskTree::Ptr coarser = pointsAt(k + 1);
+        std::ostringstream why;
         // The coarser level must still hold some material point (else its mesh is empty).
-        ContourOptions coarse = o;
-        coarse.level = k + 1;
-        const Domain coarseDomain = makeDomain(volume, coarse, hexMesh);
-        if (materialPoints(coarseDomain, Voxelize::Boundary)->empty()) {
+        if (coarser->empty()) {
             why << "level=auto: level " << k << " (level " << k + 1 << " has no material point)";
-            choice.level = k;
-            choice.why = why.str();
-            return choice;
+            return chosen(k, why.str());
         }
-        const SignTestFailure f = signTest(*points, *surface);
+        const SignTestFailure f = signTest(*points, *surfacePoints(*points));
         if (f.count > 0) {
+            ContourOptions o = options;
+            o.level = k;
+            const Domain domain = makeDomain(volume, o, hexMesh);
             const Vec3 at = domain.indexToWorld(fine(f.first, domain.stride).asVec3d());
             why << "level=auto: level " << k << " (level " << k + 1 << " would change the topology: "
                 << f.count << " sign-test failure(s), the first near world (" << at.x() << ", "
                 << at.y() << ", " << at.z() << "))";
-            choice.level = k;
-            choice.why = why.str();
-            return choice;
+            return chosen(k, why.str());
         }
+        points = std::move(coarser);
     }
-    why << "level=auto: level " << maxLevel << " (the coarsest allowed; all finer levels agree)";
-    choice.level = maxLevel;
-    choice.why = why.str();
-    return choice;
+    return chosen(maxLevel, "level=auto: level " + std::to_string(maxLevel) +
+                                " (the coarsest allowed; all finer levels agree)");
 }
 
 } // namespace vdbmesh
