@@ -22,9 +22,9 @@ OptionSpec vdbOption() { return opt("vdb", T::Int, "0", "volume to use, by age (
 OptionSpec geoOption() { return opt("geo", T::Int, "0", "mesh to use, by age (0 = newest)"); }
 OptionSpec levelOption()
 {
-    return opt("level", T::String, "0",
+    return opt("level", T::String, "auto",
                "octree level: cells of 2^level voxels, or auto (the coarsest level with the "
-               "finest level's topology)");
+               "finest level's topology whose surface stays within eps= voxels of the isosurface)");
 }
 OptionSpec maxLevelOption()
 {
@@ -47,7 +47,8 @@ std::vector<OptionSpec> refineOptions()
 {
     return {opt("err", T::Choice, "none", "what flags cells for refinement",
                 {"none", "feature", "roi", "field"}),
-            opt("eps", T::Double, "0.4", "err=feature: tolerance (voxels)"),
+            opt("eps", T::Double, "0.4", "geometric tolerance (voxels): err=feature refines where the "
+                "feature error exceeds it; level=auto takes no level whose surface strays further"),
             opt("roi", T::String, "", "err=roi: regions box:x0,y0,z0,x1,y1,z1 or sphere:x,y,z,r (world), several joined by ';'"),
             opt("mask", T::String, "", "err=roi: a .vdb whose active voxels are the region"),
             opt("field", T::String, "", "err=field: a .vtu with array=NAME (per element) or a scalar .vdb (world space)"),
@@ -93,6 +94,9 @@ std::vector<ActionSpec> makeActions()
           opt("voxel", T::Double, "", "triangle mesh: voxel size (mesh units)"),
           opt("dim", T::Int, "", "triangle mesh: voxels along the longest axis (if no voxel=)"),
           opt("width", T::Double, "3", "triangle mesh: narrow-band half width (voxels)"),
+          opt("selfintersect", T::Choice, "reject", "triangle mesh that intersects itself: "
+                                                    "refuse it, or mesh the union it encloses",
+              {"reject", "union"}),
           memoryOption()},
          "files"},
         {{"sphere"}, "Push a sphere level set", sampleOptions({radius}), ""},

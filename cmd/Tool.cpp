@@ -189,6 +189,7 @@ void Tool::doRead(const ParsedAction& a)
     if (options.dim && *options.dim <= 0) throw UsageError("-read: dim= must be positive");
     options.halfWidth = a.getDouble("width");
     if (options.halfWidth <= 0) throw UsageError("-read: width= must be positive");
+    options.acceptSelfIntersection = a.getString("selfintersect") == "union";
     options.memoryBudget = memoryBudget(a);
 
     for (const auto& file : files) {
@@ -244,6 +245,9 @@ ContourOptions contourOptions(const ParsedAction& a)
         throw UsageError("-" + a.name() + ": maxlevel=" + a.getString("maxlevel") + ": expected 0 to 12");
     o.iso = a.optDouble("iso");
     o.project = a.getBool("project");
+    o.levelTolerance = a.getDouble("eps");
+    if (!(o.levelTolerance > 0))
+        throw UsageError("-" + a.name() + ": eps=" + a.getString("eps") + ": expected a positive distance in voxels");
     return o;
 }
 
@@ -279,7 +283,8 @@ RefineCriteria refineCriteria(const ParsedAction& a, bool dry)
     if (err != "roi" && hasRoi) throw UsageError("-" + a.name() + ": roi=/mask= need err=roi");
     if (err != "field" && a.isSet("field")) throw UsageError("-" + a.name() + ": field= needs err=field");
     if (err != "field" && a.isSet("array")) throw UsageError("-" + a.name() + ": array= needs err=field");
-    if (err != "feature" && a.isSet("eps")) throw UsageError("-" + a.name() + ": eps= needs err=feature");
+    if (err != "feature" && a.isSet("eps") && a.getString("level") != "auto")
+        throw UsageError("-" + a.name() + ": eps= needs err=feature or level=auto");
     if (err == "none") return c;
     if (err == "feature") {
         if (!(c.eps > 0)) throw UsageError("-" + a.name() + ": eps= must be positive");

@@ -117,7 +117,7 @@ TEST(CliValues, DefaultsAndGivenValuesAreTyped)
     EXPECT_EQ(a[0].getDouble("voxel"), 0.05); // the table's default
     EXPECT_FALSE(a[0].isSet("voxel"));
     EXPECT_FALSE(a[1].getBool("project"));
-    EXPECT_EQ(a[1].getString("level"), "0");
+    EXPECT_EQ(a[1].getString("level"), "auto");
     EXPECT_EQ(a[1].getInt("maxlevel"), 6);
     EXPECT_FALSE(a[1].optDouble("iso").has_value());
 }
@@ -278,7 +278,7 @@ TEST(CliHelp, GeneratedFromTheTable)
     }
     const std::string quad = formatHelp(actionTable(), {"quad"}, "vdbmesh", toolVersion());
     EXPECT_TRUE(contains(quad, "-quad")) << quad;
-    EXPECT_TRUE(contains(quad, "    level=0")) << quad;
+    EXPECT_TRUE(contains(quad, "    level=auto")) << quad;
     EXPECT_FALSE(contains(quad, "-hex")) << quad;
     EXPECT_THROW(formatHelp(actionTable(), {"hexx"}, "vdbmesh", ""), UsageError);
     // -help takes action names as bare words.

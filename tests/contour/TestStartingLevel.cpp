@@ -11,6 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
 
 using namespace vdbmesh;
 
@@ -25,10 +28,12 @@ std::vector<long> boundaryEuler(const std::vector<Quad>& quads)
     return e;
 }
 
-ContourOptions autoLevel()
+/// level=auto by the sign test alone (no geometric tolerance), or with @a tolerance voxels.
+ContourOptions autoLevel(double tolerance = std::numeric_limits<double>::infinity())
 {
     ContourOptions o;
     o.autoLevel = true;
+    o.levelTolerance = tolerance;
     return o;
 }
 
@@ -39,7 +44,7 @@ TEST(StartingLevel, SphereGoesCoarse)
     SampleParams p;
     p.voxel = 0.02; // radius 50 voxels
     const Sample s = makeSample("sphere", p);
-    const LevelChoice choice = selectStartingLevel(s.volume, ContourOptions{}, true);
+    const LevelChoice choice = selectStartingLevel(s.volume, autoLevel(), true);
     EXPECT_GE(choice.level, 3) << choice.why;
     ContourReport report;
     const HexMesh mesh = contourHexes(s.volume, autoLevel(), &report);
@@ -69,6 +74,10 @@ TEST(StartingLevel, ThinHandleIsKept)
         lost = true; // no surface at all
     }
     EXPECT_TRUE(lost);
+    // The default tolerance picks a level at most as coarse, which keeps the handle too.
+    ContourReport within;
+    EXPECT_EQ(boundaryEuler(contourQuads(s.volume, autoLevel(0.4), &within).quads), std::vector<long>{0});
+    EXPECT_LE(within.level, report.level);
 }
 
 TEST(StartingLevel, SmallCavityIsKept)
@@ -85,4 +94,71 @@ TEST(StartingLevel, SmallCavityIsKept)
     EXPECT_EQ(boundaryEuler(mesh.boundary), (std::vector<long>{2, 2}));
     EXPECT_GE(report.level, 1);
     EXPECT_LE(report.level, 2);
+    ContourReport within;
+    EXPECT_EQ(boundaryEuler(contourHexes(v, autoLevel(0.4), &within).boundary), (std::vector<long>{2, 2}));
+    EXPECT_LE(within.level, report.level);
+}
+
+TEST(StartingLevel, SurfaceDeviationMeasuresTheDistanceToASphere)
+{
+    SampleParams p;
+    p.voxel = 0.02; // radius 50 voxels
+    const Sample s = makeSample("sphere", p);
+    ContourOptions o;
+    o.level = 3;
+    const QuadMesh quads = contourQuads(s.volume, o);
+    // The exact distance of the same points to the sphere (centre 0, radius 1).
+    double exact = 0;
+    auto distance = [&](const Vec3& x) { return std::abs(x.length() - 1.0) / p.voxel; };
+    for (const Quad& q : quads.quads) {
+        Vec3 centre(0.0);
+        for (int c = 0; c < 4; ++c) {
+            centre += 0.25 * quads.points[q[c]];
+            exact = std::max(exact, distance(0.5 * (quads.points[q[c]] + quads.points[q[(c + 1) % 4]])));
+        }
+        exact = std::max(exact, distance(centre));
+    }
+    const double measured = surfaceDeviation(s.volume, 0.0, quads);
+    EXPECT_GT(exact, 0.05); // coarse quads cut inside the sphere, so there is something to measure
+    EXPECT_NEAR(measured, exact, 0.05 * exact + 0.02);
+}
+
+TEST(StartingLevel, ChosenSurfaceStaysWithinTolerance)
+{
+    SampleParams p;
+    p.voxel = 0.02;
+    const Sample s = makeSample("sphere", p);
+    ContourOptions topologyOnly;
+    topologyOnly.levelTolerance = std::numeric_limits<double>::infinity();
+    const int bound = selectStartingLevel(s.volume, topologyOnly, true).level;
+    for (double tol : {0.1, 0.4, 1.0}) {
+        ContourOptions o;
+        o.levelTolerance = tol;
+        const LevelChoice choice = selectStartingLevel(s.volume, o, true);
+        EXPECT_LE(choice.level, bound) << choice.why;
+        std::ostringstream eps;
+        eps << "eps=" << tol;
+        EXPECT_NE(choice.why.find(eps.str()), std::string::npos) << choice.why;
+        auto deviationAt = [&](int level) {
+            ContourOptions at;
+            at.level = level;
+            return surfaceDeviation(s.volume, 0.0, contourQuads(s.volume, at));
+        };
+        EXPECT_LE(deviationAt(choice.level), tol) << choice.why;
+        // The next coarser level strays further (or breaks the topology).
+        if (choice.level < bound) EXPECT_GT(deviationAt(choice.level + 1), tol) << choice.why;
+    }
+}
+
+TEST(StartingLevel, TighterToleranceNeverChoosesACoarserLevel)
+{
+    const Sample s = makeSample("torus", SampleParams{});
+    int previous = 100;
+    for (double tol : {2.0, 0.5, 0.2, 0.05}) {
+        ContourOptions o;
+        o.levelTolerance = tol;
+        const int level = selectStartingLevel(s.volume, o, false).level;
+        EXPECT_LE(level, previous) << "eps=" << tol;
+        previous = level;
+    }
 }

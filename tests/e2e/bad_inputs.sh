@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Bad input files, one case (or more) per class of the robustness issue: raw sizes against
 # the file length, overflowing sizes, vector / bool / empty / non-finite grids, isovalues
-# outside the data, open triangle meshes, truncated or corrupted .vdb, .nii, .nii.gz, .nrrd
-# and .mha files, and the memory budget. Every case must exit 2 with one line
+# outside the data, open or self-intersecting triangle meshes, truncated or corrupted .vdb,
+# .nii, .nii.gz, .nrrd and .mha files, and the memory budget. Every case must exit 2 with one line
 # "vdbmesh: error: FILE: problem" naming the file and the problem, and write nothing (an
 # output file that existed before the run is left as it was).
 # The bad files are generated here, with /usr/bin/python3 (numpy, nibabel, pyopenvdb).
@@ -142,6 +142,11 @@ write('huge_count.off', b"OFF\n8 1000000000000 0\n" + b"".join(b"%d %d %d\n" % v
 # Two interpenetrating closed cubes: closed and manifold, but self-intersecting.
 W = [(x + 0.5, y + 0.5, z + 0.5) for (x, y, z) in V]
 write('two_cubes.obj', obj(Q + [tuple(i + 8 for i in q) for q in Q], V + W))
+# A cube whose top is a fan around a centre pushed below the bottom face: closed, but the
+# fan pierces the bottom (face 0).
+fan = [(4, 5, 8), (5, 6, 8), (6, 7, 8), (7, 4, 8)]
+write('folded.off', b"OFF\n9 9 0\n" + b"".join(b"%r %r %r\n" % v for v in V + [(0.5, 0.5, -0.5)]) +
+      b"".join(b"%d %s\n" % (len(f), b" ".join(b"%d" % i for i in f)) for f in [Q[0]] + Q[2:] + fan))
 
 # ---- .vdb (pyopenvdb, Debian python3-openvdb)
 try:
@@ -208,6 +213,9 @@ badread "$T/truncated.stl" "is neither a binary STL"
 badread "$T/truncated.ply" "PLY body ends early"
 badread "$T/huge_list.ply" "PLY body ends early"
 badread "$T/huge_count.off" "face 0 is missing"
+badread "$T/two_cubes.obj" "self-intersecting: faces "
+badread "$T/folded.off" "self-intersecting: faces 0 and 5 (0-based, in file order) cross near ("
+badread "$T/folded.off" "or read it with selfintersect=union" selfintersect=reject
 
 # ---- NIfTI
 badread "$T/short.nii" "bytes but its NIfTI-1 header (24x24x24 samples of 4 bytes) needs 55648 (the file is truncated)"
@@ -265,10 +273,11 @@ rc=$?
 [ $rc -eq 2 ] && [ ! -e "$T/other.obj" ] && [ ! -e "$T/existing.obj" ] ||
     { echo "FAIL: a run failing after a write left files behind (rc $rc)"; failures=$((failures + 1)); }
 
-# ---- self-intersecting closed meshes: accepted, the level set encloses their union
-# (meshToLevelSet signs voxels by flood fill from outside, so overlaps fill in).
+# ---- self-intersecting closed meshes (refused above) are accepted with selfintersect=union:
+# the level set encloses their union (meshToLevelSet signs voxels by flood fill from outside,
+# so overlaps fill in).
 cases=$((cases + 1))
-if "$VDBMESH" -read "$T/two_cubes.obj" voxel=0.05 -print -quad -write "$T/union.obj" >"$T/stdout" 2>"$T/stderr"; then
+if "$VDBMESH" -read "$T/two_cubes.obj" voxel=0.05 selfintersect=union -print -quad -write "$T/union.obj" >"$T/stdout" 2>"$T/stderr"; then
     # The union of the two unit cubes offset by (0.5,0.5,0.5) spans [0, 1.5] on each axis.
     "$PY" - "$T/union.obj" <<'EOF' || { echo "FAIL: two_cubes.obj: the surface is not the union's"; failures=$((failures + 1)); }
 import sys

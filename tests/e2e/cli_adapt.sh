@@ -32,7 +32,7 @@ set +e
 "$VDBMESH" -sphere voxel=0.1 -hex level=1 err=field field="$T/u.vtu" -write "$T/x.vtu" 2>"$T/e6.txt"; r6=$?
 "$VDBMESH" -sphere -hex err=roi -write "$T/x.vtu" 2>"$T/e1.txt"; r1=$?
 "$VDBMESH" -sphere -hex err=roi roi=cube:1,2 -write "$T/x.vtu" 2>"$T/e2.txt"; r2=$?
-"$VDBMESH" -sphere -hex eps=0.3 -write "$T/x.vtu" 2>"$T/e3.txt"; r3=$?
+"$VDBMESH" -sphere -hex level=1 eps=0.3 -write "$T/x.vtu" 2>"$T/e3.txt"; r3=$?
 set -e
 [ $r1 -eq 2 ] && grep -q "err=roi needs roi=" "$T/e1.txt" || fail "err=roi without a region: $r1 $(cat "$T/e1.txt")"
 [ $r2 -eq 2 ] && grep -q "expected box:" "$T/e2.txt" || fail "bad roi: $r2 $(cat "$T/e2.txt")"

@@ -30,7 +30,7 @@ else
 fi
 
 # Loops: one file per radius, named by substitution.
-"$VDBMESH" -for r=1,3 -sphere voxel=0.1 radius={\$r} -quad -write "$T/sphere_{\$r}.obj" -end
+"$VDBMESH" -for r=1,3 -sphere voxel=0.1 radius={\$r} -quad level=0 -write "$T/sphere_{\$r}.obj" -end
 [ -s "$T/sphere_1.obj" ] && [ -s "$T/sphere_2.obj" ] || fail "-for loop outputs missing"
 [ ! -e "$T/sphere_3.obj" ] || fail "-for end value must be excluded"
 n1=$(grep -c '^v ' "$T/sphere_1.obj"); n2=$(grep -c '^v ' "$T/sphere_2.obj")
@@ -49,6 +49,6 @@ cmp -s "$T/torus.obj" "$T/torus_first.obj" || fail "replaying pipeline.txt gave 
 grep -q "vdb=1" "$T/print.txt" || fail "-print does not list two volumes"
 grep -q "geo=0" "$T/print.txt" || fail "-print does not list the mesh"
 grep -q "^vdbmesh: -hex .*: [0-9.]* s$" "$T/verbose.txt" || fail "-verbose printed no time for -hex"
-grep -q "^vdbmesh: -hex: stage times: material points [0-9.]* s, .*cell vertices (QEF) [0-9.]* s, .*hexes [0-9.]* s" "$T/verbose.txt" || fail "-verbose printed no per-stage times for -hex"
+grep -Eq "^vdbmesh: -hex: stage times: (starting level [0-9.]* s, )?material points [0-9.]* s, .*cell vertices \(QEF\) [0-9.]* s, .*hexes [0-9.]* s" "$T/verbose.txt" || fail "-verbose printed no per-stage times for -hex"
 
 echo "cli_pipeline: all checks passed"

@@ -27,6 +27,9 @@ struct ContourOptions {
     int level = 0;                      ///< octree level: cells of 2^level voxels
     bool autoLevel = false;             ///< choose the level (selectStartingLevel), up to maxLevel
     int maxLevel = 6;
+    /// autoLevel: the largest distance (voxels) the chosen level's surface may stray from the
+    /// isosurface, so that a smooth shape does not end as a handful of cells
+    double levelTolerance = 0.4;
     std::optional<double> iso;          ///< overrides the volume's isovalue
     Region region = Region::Interior;   ///< hex meshes only
     std::optional<double> iso2;         ///< Interval: the second isovalue

@@ -3,10 +3,15 @@
 #include "vdbmesh/contour/Domain.h"
 #include "vdbmesh/contour/MaterialPoints.h"
 
+#include "vdbmesh/core/Error.h"
+
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_reduce.h>
 
+#include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace vdbmesh {
@@ -67,26 +72,28 @@ SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTre
                                 reduce, join);
 }
 
-} // namespace
-
-LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
-                                int maxLevel)
+/// The coarsest level k <= @a maxLevel whose contour keeps level 0's topology, and why not k+1.
+/// @a extent gets the smallest side (voxels) of level 0's material bounding box.
+LevelChoice coarsestSameTopology(const Volume& volume, const ContourOptions& options, bool hexMesh,
+                                 int maxLevel, int& extent)
 {
     auto pointsAt = [&](int level) {
         ContourOptions o = options;
         o.level = level;
         return materialPoints(makeDomain(volume, o, hexMesh), Voxelize::Boundary);
     };
-    auto chosen = [](int level, const std::string& why) { return LevelChoice{level, why}; };
     // Each level's points serve twice: as the coarser of one pair, then the finer of the next.
     openvdb::MaskTree::Ptr points = pointsAt(0);
+    openvdb::CoordBBox box;
+    points->evalActiveVoxelBoundingBox(box);
+    extent = box.empty() ? 0 : box.dim()[box.minExtent()];
     for (int k = 0; k < maxLevel; ++k) {
         openvdb::MaskTree::Ptr coarser = pointsAt(k + 1);
         std::ostringstream why;
         // The coarser level must still hold some material point (else its mesh is empty).
         if (coarser->empty()) {
-            why << "level=auto: level " << k << " (level " << k + 1 << " has no material point)";
-            return chosen(k, why.str());
+            why << "level " << k + 1 << " has no material point";
+            return LevelChoice{k, why.str()};
         }
         const SignTestFailure f = signTest(*points, *surfacePoints(*points));
         if (f.count > 0) {
@@ -94,15 +101,121 @@ LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& opti
             o.level = k;
             const Domain domain = makeDomain(volume, o, hexMesh);
             const Vec3 at = domain.indexToWorld(fine(f.first, domain.stride).asVec3d());
-            why << "level=auto: level " << k << " (level " << k + 1 << " would change the topology: "
-                << f.count << " sign-test failure(s), the first near world (" << at.x() << ", "
-                << at.y() << ", " << at.z() << "))";
-            return chosen(k, why.str());
+            why << "level " << k + 1 << " would change the topology: " << f.count
+                << " sign-test failure(s), the first near world (" << at.x() << ", " << at.y()
+                << ", " << at.z() << ")";
+            return LevelChoice{k, why.str()};
         }
         points = std::move(coarser);
     }
-    return chosen(maxLevel, "level=auto: level " + std::to_string(maxLevel) +
-                                " (the coarsest allowed; all finer levels agree)");
+    return LevelChoice{maxLevel, "the coarsest allowed, maxlevel=" + std::to_string(maxLevel) +
+                                     "; all finer levels agree"};
+}
+
+/// The isovalues of the grid surfaces bounding the domain (one, or two for an interval).
+std::vector<double> gridIsovalues(const Volume& volume, const ContourOptions& options, bool hexMesh)
+{
+    std::vector<double> isos;
+    for (const Term& t : makeDomain(volume, options, hexMesh).terms)
+        if (t.kind == Term::Kind::Grid) isos.push_back(t.iso);
+    return isos;
+}
+
+} // namespace
+
+double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh)
+{
+    const openvdb::FloatGrid& grid = *volume.grid;
+    const openvdb::math::Transform& xform = grid.transform();
+    const double voxel = voxelSize(volume);
+    // A level set holds F only in its band; a point beyond it is at least a band away.
+    const bool levelSet = grid.getGridClass() == openvdb::GRID_LEVEL_SET;
+    const double band = std::abs(double(grid.background()));
+    const double beyondBand = (levelSet ? band : 0.0) / voxel + 1.0;
+    auto reduce = [&](const tbb::blocked_range<size_t>& r, double worst) {
+        const openvdb::FloatGrid::ConstAccessor acc = grid.getConstAccessor();
+        auto sample = [&](const Vec3& i) { return double(openvdb::tools::BoxSampler::sample(acc, i)); };
+        auto deviation = [&](const Vec3& world) {
+            const Vec3 i = xform.worldToIndex(world);
+            const double f = sample(i);
+            if (levelSet && std::abs(f) >= 0.9 * band) return beyondBand;
+            Vec3 g;
+            for (int a = 0; a < 3; ++a) {
+                Vec3 lo = i, hi = i;
+                lo[a] -= 0.5;
+                hi[a] += 0.5;
+                g[a] = sample(hi) - sample(lo);
+            }
+            const double slope = xform.baseMap()->applyIJT(g, world).length();
+            if (!(slope > 0)) return beyondBand;
+            return std::abs(f - iso) / slope / voxel;
+        };
+        for (size_t q = r.begin(); q != r.end(); ++q) {
+            const Quad& quad = mesh.quads[q];
+            Vec3 centre(0.0);
+            for (int c = 0; c < 4; ++c) {
+                const Vec3& a = mesh.points[quad[c]];
+                centre += 0.25 * a;
+                worst = std::max(worst, deviation(0.5 * (a + mesh.points[quad[(c + 1) % 4]])));
+            }
+            worst = std::max(worst, deviation(centre));
+        }
+        return worst;
+    };
+    return tbb::parallel_reduce(tbb::blocked_range<size_t>(0, mesh.quads.size(), 256), 0.0, reduce,
+                                [](double a, double b) { return std::max(a, b); });
+}
+
+LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
+                                int maxLevel)
+{
+    int extent = 0;
+    const LevelChoice topology = coarsestSameTopology(volume, options, hexMesh, maxLevel, extent);
+    const double tol = options.levelTolerance;
+    std::ostringstream why;
+    why << "level=auto: level ";
+    if (topology.level == 0 || !(tol > 0) || !std::isfinite(tol)) {
+        why << topology.level << " (" << topology.why << ")";
+        return LevelChoice{topology.level, why.str()};
+    }
+    // However flat the surface, a shape gets kCellsAcross cells across its smallest side: a box
+    // as one hex is exact but leaves a solver nothing to work with.
+    constexpr int kCellsAcross = 8;
+    int bound = topology.level;
+    std::string boundWhy = topology.why;
+    while (bound > 0 && (extent >> bound) < kCellsAcross) --bound;
+    if (bound < topology.level)
+        boundWhy = "level " + std::to_string(bound + 1) + " would give fewer than " +
+                   std::to_string(kCellsAcross) + " cells across the shape's smallest side, " +
+                   std::to_string(extent) + " voxels";
+    // Top down from that bound: the first level whose surface, at its edge midpoints and quad
+    // centres, stays within tol voxels of every grid isosurface.
+    const std::vector<double> isos = gridIsovalues(volume, options, hexMesh);
+    std::ostringstream strays;
+    for (int k = bound; k > 0; --k) {
+        double worst = 0.0;
+        for (double iso : isos) {
+            ContourOptions o = options;
+            o.autoLevel = false;
+            o.level = k;
+            o.iso = iso;
+            try {
+                worst = std::max(worst, surfaceDeviation(volume, iso, contourQuads(volume, o)));
+            } catch (const InputError&) {
+                worst = std::numeric_limits<double>::infinity(); // no surface at this level
+            }
+        }
+        if (worst <= tol) {
+            why << k << " (its surface stays within " << worst << " voxel of the isosurface, eps="
+                << tol << strays.str() << "; " << boundWhy << ")";
+            return LevelChoice{k, why.str()};
+        }
+        strays.str("");
+        strays << "; level " << k << "'s strays " << worst << " voxel";
+    }
+    if (bound == 0) why << "0 (" << boundWhy << ")";
+    else why << "0 (" << strays.str().substr(2) << ", over eps=" << tol << "; " << boundWhy << ")";
+    return LevelChoice{0, why.str()};
 }
 
 } // namespace vdbmesh

@@ -2,6 +2,8 @@
 
 #include "vdbmesh/core/Error.h"
 
+#include <cmath>
+
 namespace vdbmesh {
 
 double requireIso(const Volume& volume)
@@ -10,6 +12,12 @@ double requireIso(const Volume& volume)
         throw InputError(volume.source,
                          "no isovalue for this scan (give iso=VALUE to -read, -quad or -hex)");
     return *volume.iso;
+}
+
+double voxelSize(const Volume& volume)
+{
+    const openvdb::Vec3d d = volume.grid->voxelSize();
+    return std::cbrt(d.x() * d.y() * d.z());
 }
 
 } // namespace vdbmesh

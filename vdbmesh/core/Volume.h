@@ -24,4 +24,8 @@ struct Volume {
 /// The isovalue, or an InputError naming the source when none was given.
 double requireIso(const Volume& volume);
 
+/// The edge of a cube with the volume of one voxel (world units): "a voxel" as a length, also
+/// for anisotropic spacing.
+double voxelSize(const Volume& volume);
+
 } // namespace vdbmesh

@@ -4,10 +4,13 @@
 ///
 /// Each format is parsed into one polygon soup; points that coincide exactly are welded
 /// (STL stores every triangle's corners separately, other files often split seams), and the
-/// mesh must be closed: a sign inside/outside is only defined for a closed surface.
+/// mesh must be closed: a sign inside/outside is only defined for a closed surface. Nor may
+/// it intersect itself (SelfIntersection.h), unless ReadOptions::acceptSelfIntersection asks
+/// for the union of the regions its shells enclose.
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/core/MemoryBudget.h"
 #include "vdbmesh/inputs/Readers.h"
+#include "vdbmesh/inputs/SelfIntersection.h"
 
 #include <openvdb/tools/MeshToVolume.h>
 
@@ -17,6 +20,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <iterator>
 #include <optional>
 #include <sstream>
@@ -438,11 +442,15 @@ PolygonSoup toSoup(RawMesh mesh, const std::string& path)
         }
         while (face.size() > 1 && face.front() == face.back()) face.pop_back();
         if (face.size() < 3) continue;
-        if (face.size() == 3) soup.triangles.emplace_back(face[0], face[1], face[2]);
-        else if (face.size() == 4) soup.quads.emplace_back(face[0], face[1], face[2], face[3]);
-        else
-            for (size_t k = 1; k + 1 < face.size(); ++k)
-                soup.triangles.emplace_back(face[0], face[k], face[k + 1]);
+        if (face.size() == 4) {
+            soup.quads.emplace_back(face[0], face[1], face[2], face[3]);
+            soup.quadFaces.push_back(f);
+            continue;
+        }
+        for (size_t k = 1; k + 1 < face.size(); ++k) {
+            soup.triangles.emplace_back(face[0], face[k], face[k + 1]);
+            soup.triangleFaces.push_back(f);
+        }
     }
     return soup;
 }
@@ -503,6 +511,19 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
                                    " boundary or non-manifold edges (edges not shared by "
                                    "exactly two faces) (repair it or close its holes, e.g. "
                                    "with MeshLab or PyMeshFix)");
+    if (!options.acceptSelfIntersection)
+        if (const auto crossing = findSelfIntersection(soup)) {
+            std::ostringstream where;
+            where << std::setprecision(6) << crossing->point.x() << ", " << crossing->point.y()
+                  << ", " << crossing->point.z();
+            throw InputError(path, "self-intersecting: faces " + std::to_string(crossing->first) +
+                                       " and " + std::to_string(crossing->second) +
+                                       " (0-based, in file order) cross near (" + where.str() +
+                                       ") (repair it, e.g. with MeshLab's 'Select Self "
+                                       "Intersecting Faces' or PyMeshFix, or read it with "
+                                       "selfintersect=union to mesh the union of the regions "
+                                       "it encloses)");
+        }
 
     openvdb::BBoxd box;
     for (const auto& p : soup.points) box.expand(openvdb::Vec3d(p));

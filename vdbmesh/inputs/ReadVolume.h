@@ -11,8 +11,10 @@
 ///   openvdb::tools::meshToLevelSet (`voxel=` size or `dim=` voxels along the longest axis).
 ///   The mesh must be closed (every edge shared by exactly two faces): an open mesh has no
 ///   inside and is refused. A closed mesh that intersects itself (overlapping shells, as CAD
-///   exports often have) is accepted: meshToLevelSet signs voxels by flood fill from outside,
-///   so the level set encloses the union of the regions the shells bound.
+///   exports often have, or a face folded through another) is refused too, naming two faces
+///   that cross (SelfIntersection.h), unless ReadOptions::acceptSelfIntersection is set: then
+///   meshToLevelSet signs voxels by flood fill from outside, so the level set encloses the
+///   union of the regions the shells bound.
 /// Before anything large is allocated, sizes are checked against the file (a header or dims=
 /// claiming more data than the file holds) and against ReadOptions::memoryBudget. Samples
 /// that are NaN or infinite are refused with their count and the first position; an iso=
@@ -46,6 +48,9 @@ struct ReadOptions {
     std::optional<double> voxel;        ///< voxel size in mesh units
     std::optional<int> dim;             ///< or: voxels along the longest bounding-box axis
     double halfWidth = 3.0;             ///< narrow-band half width in voxels
+    /// Mesh a self-intersecting mesh as the union of the regions it encloses (CLI
+    /// selfintersect=union) instead of refusing it.
+    bool acceptSelfIntersection = false;
     /// Memory the reader may allocate, in bytes (0: defaultMemoryBudget(), see
     /// core/MemoryBudget.h); checked before dense buffers and level set conversion.
     std::uint64_t memoryBudget = 0;

@@ -37,6 +37,11 @@ struct PolygonSoup {
     std::vector<openvdb::Vec3s> points;
     std::vector<openvdb::Vec3I> triangles;
     std::vector<openvdb::Vec4I> quads;
+    /// The file face (0-based, in file order) each triangle and each quad came from: an n-gon
+    /// gives several triangles of one face, a degenerate face none. Lets messages name the
+    /// file's faces; empty in a soup built by hand.
+    std::vector<std::size_t> triangleFaces;
+    std::vector<std::size_t> quadFaces;
 };
 
 /// Parses a mesh file by extension into triangles and quads (n-gons are fanned into

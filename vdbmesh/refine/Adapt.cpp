@@ -80,12 +80,6 @@ std::vector<char> boundaryVertices(size_t n, const std::vector<Quad>& quads)
     return b;
 }
 
-double voxelSize(const Volume& volume)
-{
-    const openvdb::Vec3d d = volume.grid->voxelSize();
-    return std::cbrt(d.x() * d.y() * d.z());
-}
-
 /// The cell array that carries an element field through the passes (removed at the end).
 const char* const kElementErrorArray = "vdbmesh_refine_element_error";
 
