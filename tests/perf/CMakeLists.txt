@@ -8,3 +8,7 @@ target_link_libraries(profile_contour PRIVATE vdbmesh)
 add_executable(fig17_table fig17_table.cpp)
 target_link_libraries(fig17_table PRIVATE vdbmesh)
 target_compile_definitions(fig17_table PRIVATE VDBMESH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Bit-exact digest of the contouring output on fixed cases: diff it before and after a change.
+add_executable(contour_digest contour_digest.cpp)
+target_link_libraries(contour_digest PRIVATE vdbmesh)

@@ -1,13 +1,17 @@
 // Runs one contouring stage repeatedly on an OpenVDB level-set sphere, for a profiler
 // (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the per-stage times of the last run.
-// Usage: profile_contour quad|hex [level=0] [radius=200] [repeats=3]
+// Usage: profile_contour quad|hex [level=0] [radius=200] [repeats=3] [threads=all]
 #include "vdbmesh/contour/DualContour.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include <cstdio>
@@ -24,8 +28,10 @@ int main(int argc, char** argv)
     options.level = argc > 2 ? std::atoi(argv[2]) : 0;
     const double radius = argc > 3 ? std::atof(argv[3]) : 200.0;
     const int repeats = argc > 4 ? std::atoi(argv[4]) : 3;
+    const int threads = argc > 5 ? std::atoi(argv[5]) : tbb::info::default_concurrency();
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::max(1, threads));
     if (kind != "quad" && kind != "hex") {
-        std::fprintf(stderr, "usage: profile_contour quad|hex [level] [radius] [repeats]\n");
+        std::fprintf(stderr, "usage: profile_contour quad|hex [level] [radius] [repeats] [threads]\n");
         return 2;
     }
     Volume volume;
@@ -50,6 +56,7 @@ int main(int argc, char** argv)
         ours += std::chrono::duration<double>(t1 - t0).count();
         reference += std::chrono::duration<double>(t2 - t1).count();
     }
+    std::printf("%d thread(s): ", threads);
     std::printf("%s level %d radius %.0f: %zu elements, %.4f s per run, volumeToMesh %.4f s, ratio %.2f\n",
                 kind.c_str(), options.level, radius, elements, ours / repeats, reference / repeats,
                 ours / reference);

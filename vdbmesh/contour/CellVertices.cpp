@@ -1,8 +1,9 @@
 #include "vdbmesh/contour/CellVertices.h"
 
+#include "vdbmesh/contour/LargeArrays.h"
+#include "vdbmesh/contour/LeafBlock.h"
 #include "vdbmesh/contour/Qef.h"
 
-#include <openvdb/tools/Morphology.h>
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_for.h>
@@ -22,31 +23,46 @@ using PointAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
 
 Coord corner(const Coord& c, int i) { return c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1); }
 
-/// Keeps the cells to mesh, marks them boundary (1) or interior (0), counts them per leaf.
+/// Keeps the cells to mesh, marks them with their corner bits (bit i: corner i is material),
+/// counts them per leaf. Works a z row of eight cells at a time on the points' mask bytes.
 struct ClassifyCells {
     const openvdb::MaskTree* points;
     const CellLeaves* leaves;
     bool withInterior;
     std::vector<size_t>* counts;
+    std::vector<size_t>* boundaryCounts; ///< per leaf: how many of its kept cells are boundary
 
     void operator()(const tbb::blocked_range<size_t>& range) const
     {
         PointAccessor acc(*points);
+        LeafBlock<openvdb::MaskTree> block;
         for (size_t n = range.begin(); n != range.end(); ++n) {
             auto& leaf = leaves->leaf(n);
-            size_t count = 0;
-            for (auto it = leaf.beginValueOn(); it; ++it) {
-                unsigned corners = 0;
-                for (int i = 0; i < 8; ++i) corners |= unsigned(acc.isValueOn(corner(it.getCoord(), i))) << i;
-                const bool keep = corners != 0 && (corners != 0xFF || withInterior);
-                if (!keep) {
-                    it.setValueOff();
-                    continue;
+            block.read(acc, leaf.origin());
+            // Point rows (x, y, z = 0..8) of the cells' corners, x and y in 0..8.
+            unsigned rows[9][9];
+            for (int x = 0; x < 9; ++x)
+                for (int y = 0; y < 9; ++y)
+                    rows[x][y] = block.zByte(x, y, 0) | ((block.zByte(x, y, 8) & 1u) << 8);
+            size_t count = 0, boundary = 0;
+            for (int x = 0; x < 8; ++x)
+                for (int y = 0; y < 8; ++y) {
+                    const unsigned r[4] = {rows[x][y], rows[x + 1][y], rows[x][y + 1], rows[x + 1][y + 1]};
+                    const unsigned any4 = r[0] | r[1] | r[2] | r[3], all4 = r[0] & r[1] & r[2] & r[3];
+                    const unsigned any = (any4 | (any4 >> 1)) & 0xFFu, all = all4 & (all4 >> 1) & 0xFFu;
+                    unsigned keep = withInterior ? any : any & ~all;
+                    for (; keep; keep &= keep - 1) {
+                        const int z = __builtin_ctz(keep);
+                        unsigned corners = 0;
+                        for (int i = 0; i < 8; ++i) corners |= ((r[i & 3] >> (z + (i >> 2))) & 1u) << i;
+                        // Read back by PlaceVertices, then replaced by the index.
+                        leaf.setValueOn(openvdb::Index(x * 64 + y * 8 + z), corners);
+                        ++count;
+                        boundary += corners != 0xFFu;
+                    }
                 }
-                it.setValue(corners); // read back by PlaceVertices, then replaced by the index
-                ++count;
-            }
             (*counts)[n] = count;
+            (*boundaryCounts)[n] = boundary;
         }
     }
 };
@@ -59,12 +75,19 @@ struct CornerSamples {
     const DomainSampler* sampler = nullptr;
     int terms = 0;
 
-    void read(const DomainSampler& s, const Coord& c)
+    /// Reads the corners of cell @a c; grid terms from @a grid, a block that covers them.
+    void read(const DomainSampler& s, const LeafBlock<openvdb::FloatTree>& grid, const Coord& c)
     {
         sampler = &s;
         terms = int(s.domain().terms.size());
-        for (int j = 0; j < terms; ++j)
-            for (int i = 0; i < 8; ++i) g[j][i] = s.value(j, corner(c, i));
+        const int x = c.x() - grid.origin().x(), y = c.y() - grid.origin().y(), z = c.z() - grid.origin().z();
+        double v[8];
+        for (int i = 0; i < 8; ++i) v[i] = double(grid.value(x + (i & 1), y + ((i >> 1) & 1), z + ((i >> 2) & 1)));
+        for (int j = 0; j < terms; ++j) {
+            const Term& t = s.domain().terms[j];
+            for (int i = 0; i < 8; ++i)
+                g[j][i] = t.kind == Term::Kind::Grid ? t.sign * (v[i] - t.iso) : s.value(j, corner(c, i));
+        }
     }
 
     /// The crossing (fine index space) and world normal on the edge from material corner
@@ -102,9 +125,12 @@ struct PlaceVertices {
     void operator()(const tbb::blocked_range<size_t>& range) const
     {
         DomainSampler sampler(*domain);
+        openvdb::FloatGrid::ConstAccessor gridAcc = domain->grid->getConstAccessor();
+        LeafBlock<openvdb::FloatTree> grid;
         const int s = domain->stride;
         for (size_t n = range.begin(); n != range.end(); ++n) {
             auto& leaf = leaves->leaf(n);
+            if (s == 1 && !leaf.isEmpty()) grid.read(gridAcc, leaf.origin());
             size_t v = (*offsets)[n];
             for (auto it = leaf.beginValueOn(); it; ++it, ++v) {
                 const Coord c = it.getCoord();
@@ -115,14 +141,14 @@ struct PlaceVertices {
                 out->cell[v] = c;
                 out->boundary[v] = boundary;
                 out->positions[v] = centre;
-                if (boundary) placeBoundaryVertex(sampler, corners, c, v, centre);
+                if (boundary) placeBoundaryVertex(sampler, grid, corners, c, v, centre);
             }
         }
     }
 
     /// @a corners: bit i set when corner i of cell @a c is a material point.
-    void placeBoundaryVertex(const DomainSampler& sampler, unsigned corners, const Coord& c,
-                             size_t v, const Vec3& centre) const
+    void placeBoundaryVertex(const DomainSampler& sampler, const LeafBlock<openvdb::FloatTree>& grid,
+                             unsigned corners, const Coord& c, size_t v, const Vec3& centre) const
     {
         const int s = domain->stride;
         bool material[8];
@@ -130,7 +156,7 @@ struct PlaceVertices {
         // At stride 1 the cell's eight corner samples give every crossing and normal.
         CornerSamples samples;
         const bool cached = s == 1 && domain->terms.size() <= size_t(CornerSamples::kMaxTerms);
-        if (cached) samples.read(sampler, c);
+        if (cached) samples.read(sampler, grid, c);
         Qef qef;
         int crossings[4] = {0, 0, 0, 0};
         for (int axis = 0; axis < 3; ++axis) {
@@ -149,10 +175,14 @@ struct PlaceVertices {
                     crossing = edgeCrossing(sampler, term, a, b, s);
                     normal = sampler.worldGradientNear(term, crossing);
                 }
-                if (!(normal.length() > 1e-12))
+                // As normal.length() > 1e-12 then normal.normalize(), with one square root.
+                double length = normal.length();
+                if (!(length > 1e-12)) {
                     normal = domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
                              domain->indexToWorld(fine(corner(c, from), s).asVec3d());
-                normal.normalize();
+                    length = normal.length();
+                }
+                if (!openvdb::math::isApproxEqual(length, 0.0, 1.0e-7)) normal *= 1.0 / length;
                 // Solved around the cell centre for well-conditioned sums.
                 qef.add(domain->indexToWorld(crossing) - centre, normal);
                 ++crossings[std::min(term, 3)];
@@ -174,6 +204,37 @@ struct PlaceVertices {
         out->tag[v] = static_cast<signed char>(best);
     }
 };
+
+/// Empty leaves of a cell tree holding every cell with a corner in @a seeds (leaf voxels):
+/// cell c has corners c + {0,1}^3, so a seed leaf at O reaches the cell leaves at O - 8 * d,
+/// d in {0,1}^3, on the sides where it has seeds (its first x, y or z layer).
+openvdb::UInt32Tree::Ptr cellLeavesAround(const openvdb::MaskTree& seeds)
+{
+    std::vector<const openvdb::MaskTree::LeafNodeType*> leaves;
+    leaves.reserve(seeds.leafCount());
+    for (auto it = seeds.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
+    std::vector<unsigned char> reach(leaves.size(), 0); // bit d: the leaf at O - 8 * d
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t n = r.begin(); n != r.end(); ++n) {
+            unsigned bits = 0;
+            for (auto it = leaves[n]->getValueMask().beginOn(); it; ++it) {
+                const openvdb::Index i = it.pos();
+                const unsigned side = unsigned((i >> 6) == 0) | unsigned(((i >> 3) & 7) == 0) << 1 |
+                                      unsigned((i & 7) == 0) << 2;
+                for (unsigned d = 0; d < 8; ++d)
+                    if ((d & side) == d) bits |= 1u << d;
+            }
+            reach[n] = static_cast<unsigned char>(bits);
+        }
+    });
+    auto tree = std::make_shared<openvdb::UInt32Tree>(kNone);
+    openvdb::tree::ValueAccessor<openvdb::UInt32Tree> acc(*tree);
+    for (size_t n = 0; n < leaves.size(); ++n)
+        for (int d = 0; d < 8; ++d)
+            if (reach[n] >> d & 1)
+                acc.touchLeaf(leaves[n]->origin().offsetBy(-8 * (d & 1), -8 * ((d >> 1) & 1), -8 * ((d >> 2) & 1)));
+    return tree;
+}
 
 } // namespace
 
@@ -203,26 +264,23 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
                                const openvdb::MaskTree& seeds, bool withInterior)
 {
     CellVertices out;
-    out.index = std::make_shared<openvdb::UInt32Tree>(seeds, kNone, 1u, openvdb::TopologyCopy());
-    // Cell c has corners c + {0,1}^3: every cell touching a material point is within one of it.
-    openvdb::tools::dilateActiveValues(*out.index, 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
+    out.index = cellLeavesAround(seeds);
     CellLeaves leaves(*out.index);
     const size_t leafCount = leaves.leafCount();
-    std::vector<size_t> counts(leafCount), offsets(leafCount + 1, 0);
+    std::vector<size_t> counts(leafCount), boundaryCounts(leafCount), offsets(leafCount + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
-                      ClassifyCells{&points, &leaves, withInterior, &counts});
+                      ClassifyCells{&points, &leaves, withInterior, &counts, &boundaryCounts});
     for (size_t n = 0; n < leafCount; ++n) offsets[n + 1] = offsets[n] + counts[n];
     const size_t total = offsets[leafCount];
-    out.positions.resize(total);
+    resizeLarge(out.positions, total);
     out.stride = domain.stride;
-    out.cell.resize(total);
-    out.boundary.resize(total);
-    out.tag.assign(total, -1);
-    out.rank.assign(total, 0);
+    resizeLarge(out.cell, total);
+    resizeLarge(out.boundary, total);
+    assignLarge(out.tag, total, static_cast<signed char>(-1));
+    assignLarge(out.rank, total, static_cast<signed char>(0));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
                       PlaceVertices{&domain, &leaves, &offsets, &out});
-    for (char b : out.boundary) out.boundaryCount += size_t(b);
+    for (size_t b : boundaryCounts) out.boundaryCount += b;
     return out;
 }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/contour/LeafBlock.h"
 
 #include <openvdb/math/Mat3.h>
 #include <openvdb/tools/Interpolation.h>
@@ -135,8 +136,7 @@ public:
         }
         const openvdb::Coord lo = openvdb::Coord::floor(fineIndex);
         double v[8];
-        for (int i = 0; i < 8; ++i)
-            v[i] = double(mAccessor.getValue(lo.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1)));
+        gridCorners(lo, v);
         Vec3 g;
         const double value = trilinear(v, fineIndex - lo.asVec3d(), g);
         gradient = (mDomain.inverseTranspose * g) * t.sign;
@@ -163,6 +163,30 @@ public:
         hi[axis] += 1;
         const Vec3 g = centralDifference(lo) * (1.0 - w) + centralDifference(hi) * w;
         return (mDomain.inverseTranspose * g) * t.sign;
+    }
+
+    /// The grid at the corners lo + {0,1}^3 (corner i at (i&1, i>>1&1, i>>2&1)), from the leaf
+    /// buffers around the last leaf visited (callers walk points in tree order).
+    void gridCorners(const openvdb::Coord& lo, double v[8]) const
+    {
+        if (!mBlockRead || !mBlock.covers(lo) || !mBlock.covers(lo.offsetBy(1))) {
+            mBlock.read(mAccessor, openvdb::Coord(lo.x() & ~7, lo.y() & ~7, lo.z() & ~7));
+            mBlockRead = true;
+        }
+        const int x = lo.x() - mBlock.origin().x(), y = lo.y() - mBlock.origin().y(), z = lo.z() - mBlock.origin().z();
+        for (int i = 0; i < 8; ++i) v[i] = double(mBlock.value(x + (i & 1), y + ((i >> 1) & 1), z + ((i >> 2) & 1)));
+    }
+
+    /// violated() of a fine grid point whose grid value @a gridValue the caller has read
+    /// (from a leaf buffer): the same test without the lookup.
+    int violated(const openvdb::Coord& fine, float gridValue) const
+    {
+        for (int j = 0; j < int(mDomain.terms.size()); ++j) {
+            const Term& t = mDomain.terms[j];
+            const double g = t.kind == Term::Kind::Grid ? t.sign * (double(gridValue) - t.iso) : value(j, fine);
+            if (!(g < 0.0)) return j;
+        }
+        return -1;
     }
 
     /// -1 when the fine point is material, else the first violated term.
@@ -196,6 +220,8 @@ private:
 
     const Domain& mDomain;
     openvdb::FloatGrid::ConstAccessor mAccessor;
+    mutable LeafBlock<openvdb::FloatTree> mBlock; ///< gridCorners' leaf neighbourhood
+    mutable bool mBlockRead = false;
 };
 
 } // namespace contour

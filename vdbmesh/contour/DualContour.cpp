@@ -3,6 +3,7 @@
 #include "vdbmesh/contour/CellVertices.h"
 #include "vdbmesh/contour/Domain.h"
 #include "vdbmesh/contour/Elements.h"
+#include "vdbmesh/contour/LargeArrays.h"
 #include "vdbmesh/contour/MaterialPoints.h"
 #include "vdbmesh/contour/StartingLevel.h"
 #include "vdbmesh/contour/VertexPlacement.h"
@@ -81,8 +82,8 @@ std::vector<DataArray> vertexArrays(const CellVertices& cells)
     std::vector<DataArray> arrays(2);
     arrays[0].name = "surface";
     arrays[1].name = "feature_rank";
-    arrays[0].values.resize(n);
-    arrays[1].values.resize(n);
+    resizeLarge(arrays[0].values, n);
+    resizeLarge(arrays[1].values, n);
     double* surface = arrays[0].values.data();
     double* rank = arrays[1].values.data();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
@@ -104,7 +105,7 @@ QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, Conto
     StageClock clock(&r.times);
 
     QuadValidity valid{&c.quads};
-    const std::vector<size_t> movable = movableElements(c.cells, valid, c.quads.quads.size());
+    const IndexList movable = movableElements(c.cells, valid, c.quads.quads.size());
     r.pulledToCenter = keepValid(c.domain, c.cells, valid, movable);
     clock.mark("validity");
     if (options.project) {
@@ -134,7 +135,7 @@ HexMesh contourHexes(const Volume& volume, const ContourOptions& options, Contou
     clock.mark("hexes");
 
     HexValidity valid{&hexes};
-    const std::vector<size_t> movable = movableElements(c.cells, valid, hexes.size());
+    const IndexList movable = movableElements(c.cells, valid, hexes.size());
     r.pulledToCenter = keepValid(c.domain, c.cells, valid, movable);
     clock.mark("validity");
     if (options.project) {

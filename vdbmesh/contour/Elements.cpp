@@ -1,8 +1,13 @@
 #include "vdbmesh/contour/Elements.h"
 
+#include "vdbmesh/contour/LargeArrays.h"
+#include "vdbmesh/contour/LeafBlock.h"
+
 #include <openvdb/tree/LeafManager.h>
 
 #include <tbb/parallel_for.h>
+
+#include <memory>
 
 namespace vdbmesh {
 namespace contour {
@@ -15,24 +20,46 @@ using PointAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
 using CellAccessor = openvdb::tree::ValueAccessor<const openvdb::UInt32Tree>;
 
 /// Counts per leaf of @a points, lets @a allocate size the output for the total, then each leaf
-/// fills its own range: the order is the tree's, whatever the thread count.
-template <typename Count, typename Allocate, typename Fill>
-void perLeafInOrder(const openvdb::MaskTree& points, Count count, Allocate allocate, Fill fill)
+/// fills its own range: the order is the tree's, whatever the thread count. @a makeState makes
+/// the per-task state (accessors, blocks) handed to @a count and @a fill, once per range.
+template <typename MakeState, typename Count, typename Allocate, typename Fill>
+void perLeafInOrder(const openvdb::MaskTree& points, MakeState makeState, Count count, Allocate allocate, Fill fill)
 {
     PointLeaves leaves(points);
     const size_t n = leaves.leafCount();
     std::vector<size_t> offsets(n + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) offsets[i + 1] = count(leaves.leaf(i));
+        auto state = makeState();
+        for (size_t i = r.begin(); i != r.end(); ++i) offsets[i + 1] = count(state, leaves.leaf(i));
     });
     for (size_t i = 0; i < n; ++i) offsets[i + 1] += offsets[i];
     allocate(offsets[n]);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) fill(leaves.leaf(i), offsets[i]);
+        auto state = makeState();
+        for (size_t i = r.begin(); i != r.end(); ++i) fill(state, leaves.leaf(i), offsets[i]);
     });
 }
 
 const Coord kAxis[3] = {Coord(1, 0, 0), Coord(0, 1, 0), Coord(0, 0, 1)};
+
+/// Per surface point row (x, y) of a leaf, the points whose neighbour in direction d
+/// (+x, -x, +y, -y, +z, -z) is not material: bit z of out[d].
+void openSides(const LeafBlock<openvdb::MaskTree>& points, unsigned surface, int x, int y, unsigned out[6])
+{
+    const unsigned row = points.zRow(x, y); // bit k: z = k - 1
+    out[0] = surface & ~(points.zRow(x + 1, y) >> 1);
+    out[1] = surface & ~(points.zRow(x - 1, y) >> 1);
+    out[2] = surface & ~(points.zRow(x, y + 1) >> 1);
+    out[3] = surface & ~(points.zRow(x, y - 1) >> 1);
+    out[4] = surface & ~(row >> 2);
+    out[5] = surface & ~row;
+}
+
+/// A surface leaf's byte row (x, y): its surface points along z.
+unsigned surfaceRow(const openvdb::MaskTree::LeafNodeType& leaf, int x, int y)
+{
+    return leaf.getValueMask().getWord<uint8_t>(openvdb::Index(x * 8 + y));
+}
 
 } // namespace
 
@@ -40,45 +67,68 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
                                  const openvdb::MaskTree& surface, const CellVertices& cells)
 {
     BoundaryQuads out;
-    auto count = [&](const openvdb::MaskTree::LeafNodeType& leaf) {
-        PointAccessor acc(points);
+    for (int d = 0; d < 6; ++d) out.normals[d] = domain.worldNormalOfAxis(d / 2) * (d & 1 ? -1.0 : 1.0);
+    struct State {
+        PointAccessor points;
+        CellAccessor cells;
+        DomainSampler sampler;
+        LeafBlock<openvdb::MaskTree> pointBlock;
+        LeafBlock<openvdb::UInt32Tree> cellBlock;
+    };
+    auto makeState = [&] { return std::make_unique<State>(State{PointAccessor(points), CellAccessor(*cells.index), DomainSampler(domain), {}, {}}); };
+    auto count = [&](std::unique_ptr<State>& st, const openvdb::MaskTree::LeafNodeType& leaf) {
+        st->pointBlock.read(st->points, leaf.origin());
         size_t n = 0;
-        for (auto it = leaf.cbeginValueOn(); it; ++it)
-            for (int d = 0; d < 6; ++d)
-                n += !acc.isValueOn(it.getCoord() + (d & 1 ? -kAxis[d / 2] : kAxis[d / 2]));
+        for (int x = 0; x < 8; ++x)
+            for (int y = 0; y < 8; ++y) {
+                const unsigned row = surfaceRow(leaf, x, y);
+                if (!row) continue;
+                unsigned open[6];
+                openSides(st->pointBlock, row, x, y, open);
+                for (unsigned o : open) n += size_t(__builtin_popcount(o & 0xFFu));
+            }
         return n;
     };
     auto allocate = [&](size_t total) {
-        out.quads.resize(total);
-        out.tags.resize(total);
-        out.outward.resize(total);
+        resizeLarge(out.quads, total);
+        resizeLarge(out.tags, total);
+        resizeLarge(out.side, total);
     };
-    auto fill = [&](const openvdb::MaskTree::LeafNodeType& leaf, size_t q) {
-        PointAccessor acc(points);
-        CellAccessor cellAcc(*cells.index);
-        DomainSampler sampler(domain);
-        for (auto it = leaf.cbeginValueOn(); it; ++it) {
-            const Coord p = it.getCoord();
-            for (int d = 0; d < 6; ++d) {
-                const int a = d / 2;
-                const bool negative = d & 1;
-                const Coord outside = p + (negative ? -kAxis[a] : kAxis[a]);
-                if (acc.isValueOn(outside)) continue;
-                // The four cells around edge p-outside, counter-clockwise seen from +a.
-                const Coord e0 = negative ? outside : p;
-                const Coord b = kAxis[(a + 1) % 3], c = kAxis[(a + 2) % 3];
-                const Coord around[4] = {e0 - b - c, e0 - c, e0, e0 - b};
-                Quad quad;
-                for (int k = 0; k < 4; ++k) quad[k] = cellAcc.getValue(around[k]);
-                if (negative != domain.mirrored) std::swap(quad[1], quad[3]);
-                out.quads[q] = quad;
-                out.tags[q] = std::max(0, sampler.violated(fine(outside, domain.stride)));
-                out.outward[q] = domain.worldNormalOfAxis(a) * (negative ? -1.0 : 1.0);
-                ++q;
+    // One bounding surface: every non-material point violates it (no sampling needed).
+    const bool oneTerm = domain.terms.size() == 1;
+    auto fill = [&](std::unique_ptr<State>& st, const openvdb::MaskTree::LeafNodeType& leaf, size_t q) {
+        st->pointBlock.read(st->points, leaf.origin());
+        st->cellBlock.read(st->cells, leaf.origin());
+        for (int x = 0; x < 8; ++x)
+            for (int y = 0; y < 8; ++y) {
+                unsigned row = surfaceRow(leaf, x, y);
+                if (!row) continue;
+                unsigned open[6];
+                openSides(st->pointBlock, row, x, y, open);
+                for (; row; row &= row - 1) {
+                    const int z = __builtin_ctz(row);
+                    const Coord p = leaf.origin().offsetBy(x, y, z);
+                    for (int d = 0; d < 6; ++d) {
+                        if (!(open[d] >> z & 1u)) continue;
+                        const int a = d / 2;
+                        const bool negative = d & 1;
+                        const Coord outside = p + (negative ? -kAxis[a] : kAxis[a]);
+                        // The four cells around edge p-outside, counter-clockwise seen from +a.
+                        const Coord e0 = negative ? outside : p;
+                        const Coord b = kAxis[(a + 1) % 3], c = kAxis[(a + 2) % 3];
+                        const Coord around[4] = {e0 - b - c, e0 - c, e0, e0 - b};
+                        Quad quad;
+                        for (int k = 0; k < 4; ++k) quad[k] = st->cellBlock.value(around[k]);
+                        if (negative != domain.mirrored) std::swap(quad[1], quad[3]);
+                        out.quads[q] = quad;
+                        out.tags[q] = oneTerm ? 0 : std::max(0, st->sampler.violated(fine(outside, domain.stride)));
+                        out.side[q] = static_cast<unsigned char>(d);
+                        ++q;
+                    }
+                }
             }
-        }
     };
-    perLeafInOrder(surface, count, allocate, fill);
+    perLeafInOrder(surface, makeState, count, allocate, fill);
     return out;
 }
 
@@ -90,16 +140,26 @@ std::vector<Hex> buildHexes(const Domain& domain, const openvdb::MaskTree& point
     static const Coord kCorner[8] = {Coord(0, 0, 0), Coord(1, 0, 0), Coord(1, 1, 0), Coord(0, 1, 0),
                                      Coord(0, 0, 1), Coord(1, 0, 1), Coord(1, 1, 1), Coord(0, 1, 1)};
     static const int kMirror[8] = {0, 3, 2, 1, 4, 7, 6, 5};
-    auto count = [](const openvdb::MaskTree::LeafNodeType& leaf) { return size_t(leaf.onVoxelCount()); };
-    auto fill = [&](const openvdb::MaskTree::LeafNodeType& leaf, size_t h) {
-        CellAccessor cellAcc(*cells.index);
-        for (auto it = leaf.cbeginValueOn(); it; ++it, ++h) {
-            const Coord base = it.getCoord() - Coord(1);
+    struct State {
+        CellAccessor cells;
+        LeafBlock<openvdb::UInt32Tree> cellBlock;
+    };
+    auto makeState = [&] { return std::make_unique<State>(State{CellAccessor(*cells.index), {}}); };
+    auto count = [](std::unique_ptr<State>&, const openvdb::MaskTree::LeafNodeType& leaf) {
+        return size_t(leaf.onVoxelCount());
+    };
+    Coord corner[8];
+    for (int k = 0; k < 8; ++k) corner[k] = kCorner[domain.mirrored ? kMirror[k] : k] - Coord(1);
+    auto fill = [&](std::unique_ptr<State>& st, const openvdb::MaskTree::LeafNodeType& leaf, size_t h) {
+        st->cellBlock.read(st->cells, leaf.origin());
+        for (auto it = leaf.getValueMask().beginOn(); it; ++it, ++h) {
+            const openvdb::Index i = it.pos();
+            const int x = int(i >> 6), y = int((i >> 3) & 7), z = int(i & 7);
             for (int k = 0; k < 8; ++k)
-                hexes[h][k] = cellAcc.getValue(base + kCorner[domain.mirrored ? kMirror[k] : k]);
+                hexes[h][k] = st->cellBlock.value(x + corner[k].x(), y + corner[k].y(), z + corner[k].z());
         }
     };
-    perLeafInOrder(points, count, [&](size_t total) { hexes.resize(total); }, fill);
+    perLeafInOrder(points, makeState, count, [&](size_t total) { resizeLarge(hexes, total); }, fill);
     return hexes;
 }
 

@@ -14,7 +14,11 @@ namespace contour {
 struct BoundaryQuads {
     std::vector<Quad> quads;
     std::vector<int> tags;      ///< the surface the edge crosses
-    std::vector<Vec3> outward;  ///< world direction the quad must face (normal of its dual plane)
+    std::vector<unsigned char> side; ///< per quad: d of its edge's direction (+x, -x, +y, -y, +z, -z)
+    Vec3 normals[6];                 ///< world normal of the dual plane of each direction
+
+    /// World direction quad @a q must face (the normal of its dual plane).
+    const Vec3& outward(size_t q) const { return normals[side[q]]; }
 };
 
 /// Quads around the sign-change edges of the @a surface points (see surfacePoints), in its

@@ -1,8 +1,9 @@
 #include "vdbmesh/contour/MaterialPoints.h"
 
+#include "vdbmesh/contour/LeafBlock.h"
+
 #include "vdbmesh/core/Error.h"
 
-#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/Prune.h>
 #include <openvdb/tree/LeafManager.h>
 
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 namespace vdbmesh {
@@ -51,12 +53,46 @@ void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::Ma
                         acc.touchLeaf(Coord(x, y, z));
         }
     }
+    bool gridOnly = true;
+    for (const Term& t : domain.terms) gridOnly &= t.kind == Term::Kind::Grid;
     openvdb::tree::LeafManager<openvdb::MaskTree> leaves(points);
     tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::MaskTree>::LeafRange& r) {
         DomainSampler sampler(domain);
-        for (auto leaf = r.begin(); leaf; ++leaf)
-            for (openvdb::Index i = 0; i < openvdb::MaskTree::LeafNodeType::SIZE; ++i)
-                if (sampler.violated(fine(leaf->offsetToGlobalCoord(i), s)) < 0) leaf->setValueOn(i);
+        openvdb::FloatGrid::ConstAccessor acc = domain.grid->getConstAccessor();
+        for (auto leaf = r.begin(); leaf; ++leaf) {
+            if (s == 1 && gridOnly) {
+                // The fine leaf is the coarse one: compare its buffer, term by term.
+                const FloatTree::LeafNodeType* fineLeaf = acc.probeConstLeaf(leaf->origin());
+                if (fineLeaf) {
+                    const float* data = fineLeaf->buffer().data();
+                    openvdb::util::NodeMask<3> material;
+                    material.setOn();
+                    for (const Term& t : domain.terms)
+                        for (openvdb::Index i = 0; i < openvdb::MaskTree::LeafNodeType::SIZE; ++i)
+                            if (!(t.sign * (double(data[i]) - t.iso) < 0.0)) material.setOff(i);
+                    leaf->setValueMask(material);
+                    continue;
+                }
+            }
+            // Grid values straight from the leaf buffers (one probe per fine leaf visited).
+            Coord cachedOrigin = Coord::max();
+            const float* data = nullptr;
+            float tile = 0.0f;
+            openvdb::util::NodeMask<3> material;
+            for (openvdb::Index i = 0; i < openvdb::MaskTree::LeafNodeType::SIZE; ++i) {
+                const Coord f = fine(leaf->offsetToGlobalCoord(i), s);
+                const Coord origin(f.x() & ~7, f.y() & ~7, f.z() & ~7);
+                if (origin != cachedOrigin) {
+                    cachedOrigin = origin;
+                    const FloatTree::LeafNodeType* fineLeaf = acc.probeConstLeaf(f);
+                    data = fineLeaf ? fineLeaf->buffer().data() : nullptr;
+                    if (!data) tile = acc.getValue(f);
+                }
+                const float v = data ? data[FloatTree::LeafNodeType::coordToOffset(f)] : tile;
+                if (sampler.violated(f, v) < 0) material.setOn(i);
+            }
+            leaf->setValueMask(material);
+        }
     });
 }
 
@@ -97,10 +133,13 @@ void voxelizeTileBorders(openvdb::MaskTree& points)
     auto it = points.cbeginValueOn();
     it.setMaxDepth(it.getLeafDepth() - 1); // tiles only, not every leaf voxel
     for (; it; ++it) tiles.push_back({it.getBoundingBox(), int(it.getLeafDepth() - it.getLevel())});
-    std::vector<Coord> touch;
-    {
+    // Found in parallel (reads only), set serially (the tree is edited).
+    std::vector<std::vector<Coord>> touched(tiles.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tiles.size()), [&](const tbb::blocked_range<size_t>& r) {
         openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(points);
-        for (const Tile& t : tiles) {
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            const Tile& t = tiles[i];
+            std::vector<Coord>& touch = touched[i];
             const CoordBBox& b = t.box;
             const int dim = b.dim().x();
             CoordBBox shell = b;
@@ -123,9 +162,10 @@ void voxelizeTileBorders(openvdb::MaskTree& points)
                 }
             }
         }
-    }
+    });
     openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
-    for (const Coord& c : touch) acc.setValueOn(c);
+    for (const auto& touch : touched)
+        for (const Coord& c : touch) acc.setValueOn(c);
 }
 
 } // namespace
@@ -186,15 +226,6 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
     return points;
 }
 
-openvdb::MaskTree::Ptr surfacePoints(const openvdb::MaskTree& points)
-{
-    auto interior = std::make_shared<openvdb::MaskTree>(points);
-    openvdb::tools::erodeActiveValues(*interior, 1, openvdb::tools::NN_FACE, openvdb::tools::IGNORE_TILES);
-    auto surface = std::make_shared<openvdb::MaskTree>(points);
-    surface->topologyDifference(*interior);
-    return surface;
-}
-
 bool isCriticalBlock(const bool m[8])
 {
     int count = 0;
@@ -223,70 +254,170 @@ bool isCriticalBlock(const openvdb::tree::ValueAccessor<const openvdb::MaskTree>
 
 namespace {
 
-/// For each critical block found from the leaf points, the point to add: the non-material
-/// corner with the smallest material value (closest to being material).
-struct FindRepairs {
+using MaskLeaf = openvdb::MaskTree::LeafNodeType;
+
+/// Leaf-local coordinates of voxel offset @a i (x slowest, as OpenVDB stores them).
+inline void localOf(openvdb::Index i, int& x, int& y, int& z)
+{
+    x = int(i >> 6);
+    y = int((i >> 3) & 7);
+    z = int(i & 7);
+}
+
+/// The surface points of the leaf at the centre of @a block: material with a non-material face
+/// neighbour, eight z neighbours at a time.
+openvdb::util::NodeMask<3> surfaceBits(const LeafBlock<openvdb::MaskTree>& block)
+{
+    openvdb::util::NodeMask<3> bits;
+    for (int x = 0; x < 8; ++x)
+        for (int y = 0; y < 8; ++y) {
+            const unsigned row = block.zRow(x, y); // bit k: z = k - 1
+            const unsigned centre = (row >> 1) & 0xFFu;
+            if (!centre) continue;
+            const unsigned inner = row & (row >> 2) & (block.zRow(x - 1, y) >> 1) & (block.zRow(x + 1, y) >> 1) &
+                                   (block.zRow(x, y - 1) >> 1) & (block.zRow(x, y + 1) >> 1);
+            bits.getWord<uint8_t>(openvdb::Index(x * 8 + y)) = uint8_t(centre & ~inner);
+        }
+    return bits;
+}
+
+/// Bit k of the result: the 2x2x2 block with minimum corner (x, y, k - 1) is critical (see
+/// isCriticalBlock), for k in 0..8. @a r holds the zRow()s of the block's four point columns,
+/// r[dx + 2 dy] for the column (x + dx, y + dy); @a m receives each corner's bits.
+unsigned criticalBlocks(const unsigned r[4], unsigned m[8])
+{
+    for (int i = 0; i < 8; ++i) m[i] = (r[i & 3] >> (i >> 2)) & 0x1FFu;
+    unsigned critical = 0;
+    // C1: a square of the block holds a diagonal pair against the other diagonal.
+    static const int squares[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                      {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+    for (const auto& q : squares)
+        critical |= ~(m[q[0]] ^ m[q[2]]) & ~(m[q[1]] ^ m[q[3]]) & (m[q[0]] ^ m[q[1]]);
+    // C2: two opposite corners against the other six.
+    for (int i = 0; i < 4; ++i) {
+        unsigned all = ~0u, any = 0;
+        for (int j = 0; j < 8; ++j)
+            if (j != i && j != 7 - i) {
+                all &= m[j];
+                any |= m[j];
+            }
+        critical |= (m[i] & m[7 - i] & ~any) | (~m[i] & ~m[7 - i] & all);
+    }
+    return critical & 0x1FFu;
+}
+
+/// One pass over the leaves of the set: each leaf's surface points (a new leaf, null when it has
+/// none) and, for each critical block with its minimum corner in the leaf or one point before
+/// it (every block with a corner in the leaf), the point to add: the non-material corner with
+/// the smallest material value (closest to being material).
+struct ScanLeaves {
     const Domain* domain;
-    const openvdb::tree::LeafManager<openvdb::MaskTree>* leaves;
     const openvdb::MaskTree* points;
-    std::vector<std::vector<Coord>>* out;
+    const std::vector<const MaskLeaf*>* leaves;
+    std::vector<std::unique_ptr<MaskLeaf>>* surface;
+    std::vector<std::vector<Coord>>* repairs;
 
     void operator()(const tbb::blocked_range<size_t>& range) const
     {
         openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(*points);
         DomainSampler sampler(*domain);
+        LeafBlock<openvdb::MaskTree> block;
         for (size_t n = range.begin(); n != range.end(); ++n) {
-            auto& list = (*out)[n];
-            for (auto it = leaves->leaf(n).cbeginValueOn(); it; ++it) {
-                const Coord p = it.getCoord();
-                // The 3x3x3 neighbourhood of p, read once for the eight blocks around it.
-                bool near[27];
-                for (int k = 0; k < 27; ++k)
-                    near[k] = acc.isValueOn(p.offsetBy(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1));
-                for (int d = 0; d < 8; ++d) {
-                    // Block with minimum corner c = p - offset(d): corner i is p + offset(i) - offset(d).
-                    const Coord c = p.offsetBy(-(d & 1), -((d >> 1) & 1), -((d >> 2) & 1));
-                    bool m[8];
-                    for (int i = 0; i < 8; ++i)
-                        m[i] = near[((i & 1) - (d & 1) + 1) + 3 * (((i >> 1) & 1) - ((d >> 1) & 1) + 1) +
-                                    9 * (((i >> 2) & 1) - ((d >> 2) & 1) + 1)];
-                    // Visit each block once: from its first material corner in corner order.
-                    bool first = true;
-                    for (int i = 0; i < d && first; ++i)
-                        if (m[i]) first = false;
-                    if (!first || !isCriticalBlock(m)) continue;
-                    Coord best;
-                    double bestValue = std::numeric_limits<double>::max();
-                    for (int i = 0; i < 8; ++i) {
-                        const Coord q = c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1);
-                        if (acc.isValueOn(q)) continue;
-                        const double v = sampler.materialValue(fine(q, domain->stride));
-                        if (v < bestValue) {
-                            bestValue = v;
-                            best = q;
+            const MaskLeaf& leaf = *(*leaves)[n];
+            block.read(acc, leaf.origin());
+            const openvdb::util::NodeMask<3> bits = surfaceBits(block);
+            if (bits.isOff()) continue;
+            auto out = std::make_unique<MaskLeaf>(leaf.origin());
+            out->setValueMask(bits);
+            (*surface)[n] = std::move(out);
+            unsigned rows[10][10]; // zRow(x, y) for x, y in -1..8
+            for (int x = -1; x < 9; ++x)
+                for (int y = -1; y < 9; ++y) rows[x + 1][y + 1] = block.zRow(x, y);
+            auto& list = (*repairs)[n];
+            for (int x = -1; x < 8; ++x)
+                for (int y = -1; y < 8; ++y) {
+                    const unsigned r[4] = {rows[x + 1][y + 1], rows[x + 2][y + 1], rows[x + 1][y + 2], rows[x + 2][y + 2]};
+                    unsigned m[8];
+                    for (unsigned critical = criticalBlocks(r, m); critical; critical &= critical - 1) {
+                        const int k = __builtin_ctz(critical);
+                        const Coord c = leaf.origin().offsetBy(x, y, k - 1);
+                        Coord best;
+                        double bestValue = std::numeric_limits<double>::max();
+                        for (int i = 0; i < 8; ++i) {
+                            if (m[i] >> k & 1u) continue;
+                            const Coord q = c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+                            const double v = sampler.materialValue(fine(q, domain->stride));
+                            if (v < bestValue) {
+                                bestValue = v;
+                                best = q;
+                            }
                         }
+                        list.push_back(best);
                     }
-                    list.push_back(best);
                 }
-            }
         }
     }
 };
 
+/// The leaves of @a points, in tree order.
+std::vector<const MaskLeaf*> leavesOf(const openvdb::MaskTree& points)
+{
+    std::vector<const MaskLeaf*> leaves;
+    leaves.reserve(points.leafCount());
+    for (auto it = points.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
+    return leaves;
+}
+
+/// A tree of the leaves of @a parts (in order; null entries skipped), which it takes over.
+openvdb::MaskTree::Ptr treeOf(std::vector<std::unique_ptr<MaskLeaf>>& parts)
+{
+    auto tree = std::make_shared<openvdb::MaskTree>();
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*tree);
+    for (auto& leaf : parts)
+        if (leaf) acc.addLeaf(leaf.release());
+    return tree;
+}
+
+/// One scan of @a points: its surface points, and the repairs of its critical blocks.
+openvdb::MaskTree::Ptr scan(const openvdb::MaskTree& points, const Domain* domain, std::vector<Coord>* repairs)
+{
+    const std::vector<const MaskLeaf*> leaves = leavesOf(points);
+    std::vector<std::unique_ptr<MaskLeaf>> surface(leaves.size());
+    std::vector<std::vector<Coord>> perLeaf(domain ? leaves.size() : 0);
+    if (domain)
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
+                          ScanLeaves{domain, &points, &leaves, &surface, &perLeaf});
+    else
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()), [&](const tbb::blocked_range<size_t>& r) {
+            openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(points);
+            LeafBlock<openvdb::MaskTree> block;
+            for (size_t n = r.begin(); n != r.end(); ++n) {
+                block.read(acc, leaves[n]->origin());
+                const openvdb::util::NodeMask<3> bits = surfaceBits(block);
+                if (bits.isOff()) continue;
+                surface[n] = std::make_unique<MaskLeaf>(leaves[n]->origin());
+                surface[n]->setValueMask(bits);
+            }
+        });
+    if (repairs)
+        for (const auto& list : perLeaf) repairs->insert(repairs->end(), list.begin(), list.end());
+    return treeOf(surface);
+}
+
 } // namespace
+
+openvdb::MaskTree::Ptr surfacePoints(const openvdb::MaskTree& points)
+{
+    return scan(points, nullptr, nullptr);
+}
 
 size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain, openvdb::MaskTree::Ptr* surfaceOut)
 {
     size_t added = 0;
     for (int pass = 0; pass < 1000; ++pass) {
         // Every mixed block holds a material point with a non-material face neighbour.
-        openvdb::MaskTree::Ptr surface = surfacePoints(points);
-        openvdb::tree::LeafManager<openvdb::MaskTree> leaves(*surface);
-        std::vector<std::vector<Coord>> perLeaf(leaves.leafCount());
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()),
-                          FindRepairs{&domain, &leaves, &points, &perLeaf});
         std::vector<Coord> all;
-        for (const auto& list : perLeaf) all.insert(all.end(), list.begin(), list.end());
+        openvdb::MaskTree::Ptr surface = scan(points, &domain, &all);
         if (all.empty()) {
             if (surfaceOut) *surfaceOut = surface;
             return added;

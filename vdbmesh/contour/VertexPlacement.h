@@ -34,7 +34,7 @@ struct QuadValidity {
     const BoundaryQuads* quads;
     template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
     {
-        return quadMinScaledCornerArea(quads->quads[e], quads->outward[e], at) > kMinValidCorner;
+        return quadMinScaledCornerArea(quads->quads[e], quads->outward(e), at) > kMinValidCorner;
     }
     template <typename Visit> void vertices(size_t e, Visit&& visit) const
     {
@@ -42,16 +42,25 @@ struct QuadValidity {
     }
 };
 
+/// Indices 0..count-1 (all) or a sorted list of some of them.
+struct IndexList {
+    size_t count = 0;         ///< when all
+    bool all = false;
+    std::vector<size_t> list; ///< when not all
+
+    size_t size() const { return all ? count : list.size(); }
+    size_t operator[](size_t i) const { return all ? i : list[i]; }
+};
+
 /// Halves the distance to the cell centre of every boundary vertex of an invalid element until
 /// all are valid (at the centres all are). Returns the number of vertices moved.
 /// The elements with a boundary vertex, in order: the only ones boundary moves can change
 /// (interior vertices stay at their cell centres). Computed once, used by both passes below.
 template <typename Validity>
-std::vector<size_t> movableElements(const CellVertices& cells, const Validity& valid, size_t elementCount);
+IndexList movableElements(const CellVertices& cells, const Validity& valid, size_t elementCount);
 
 template <typename Validity>
-size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid,
-                 const std::vector<size_t>& movable);
+size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid, const IndexList& movable);
 
 struct ProjectionResult {
     size_t moved = 0; ///< vertices now on the isosurface (within tolerance)
@@ -62,7 +71,7 @@ struct ProjectionResult {
 /// trilinear interpolant, inside their cell; moves that invert an element are undone.
 template <typename Validity>
 ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
-                                    const Validity& valid, const std::vector<size_t>& movable);
+                                    const Validity& valid, const IndexList& movable);
 
 } // namespace contour
 } // namespace vdbmesh

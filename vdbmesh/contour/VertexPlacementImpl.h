@@ -2,6 +2,8 @@
 /// @brief Implementation of VertexPlacement.h (templates on the element kind).
 #pragma once
 
+#include "vdbmesh/contour/LargeArrays.h"
+
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
@@ -15,11 +17,44 @@ namespace contour {
 
 namespace internal {
 
+/// One flag per vertex, set from parallel loops; first touched (and cleared) in parallel.
+class Marks {
+public:
+    explicit Marks(size_t n) : mFlags(new std::atomic<unsigned char>[n]), mSize(n)
+    {
+        adviseHugePages(mFlags.get(), n);
+        clear();
+    }
+    void clear()
+    {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, mSize), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t v = r.begin(); v != r.end(); ++v) mFlags[v].store(0, std::memory_order_relaxed);
+        });
+    }
+    void set(size_t v) { mFlags[v].store(1, std::memory_order_relaxed); }
+    bool operator[](size_t v) const { return mFlags[v].load(std::memory_order_relaxed) != 0; }
+
+private:
+    std::unique_ptr<std::atomic<unsigned char>[]> mFlags;
+    size_t mSize;
+};
+
+/// How many entries of @a flags are set.
+inline size_t countSet(const std::vector<char>& flags)
+{
+    return tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, flags.size()), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t n) {
+            for (size_t v = r.begin(); v != r.end(); ++v) n += size_t(flags[v] != 0);
+            return n;
+        },
+        [](size_t a, size_t b) { return a + b; });
+}
+
 /// Marks (1) every boundary vertex of every invalid element of @a elements; returns how many
 /// elements are invalid.
 template <typename Validity>
-size_t markInvalid(const CellVertices& cells, const Validity& valid, const std::vector<size_t>& elements,
-                   std::vector<std::atomic<unsigned char>>& marks)
+size_t markInvalid(const CellVertices& cells, const Validity& valid, const IndexList& elements, Marks& marks)
 {
     auto at = [&](Index v) { return cells.positions[v]; };
     return tbb::parallel_reduce(
@@ -30,7 +65,7 @@ size_t markInvalid(const CellVertices& cells, const Validity& valid, const std::
                 if (valid(e, at)) continue;
                 ++bad;
                 valid.vertices(e, [&](Index v) {
-                    if (cells.boundary[v]) marks[v].store(1, std::memory_order_relaxed);
+                    if (cells.boundary[v]) marks.set(v);
                 });
             }
             return bad;
@@ -38,11 +73,50 @@ size_t markInvalid(const CellVertices& cells, const Validity& valid, const std::
         [](size_t a, size_t b) { return a + b; });
 }
 
+/// The elements of @a elements with a vertex in @a marks, in order: after a pass moved the
+/// marked vertices, the only ones whose validity can have changed.
+template <typename Validity>
+IndexList touching(const IndexList& elements, const Validity& valid, const Marks& marks)
+{
+    const size_t chunk = size_t(1) << 14;
+    std::vector<std::vector<size_t>> parts((elements.size() + chunk - 1) / chunk);
+    tbb::parallel_for(size_t(0), parts.size(), [&](size_t c) {
+        for (size_t i = c * chunk, end = std::min(elements.size(), i + chunk); i < end; ++i) {
+            const size_t e = elements[i];
+            bool hit = false;
+            valid.vertices(e, [&](Index v) { hit |= marks[v]; });
+            if (hit) parts[c].push_back(e);
+        }
+    });
+    IndexList out;
+    for (const auto& p : parts) out.list.insert(out.list.end(), p.begin(), p.end());
+    out.count = out.list.size();
+    return out;
+}
+
+/// The boundary vertices, in order (all of them for a surface mesh).
+inline IndexList boundaryVertices(const CellVertices& cells)
+{
+    IndexList out;
+    out.count = cells.positions.size();
+    out.all = cells.boundaryCount == out.count;
+    if (out.all) return out;
+    reserveLarge(out.list, cells.boundaryCount);
+    for (size_t v = 0; v < out.count; ++v)
+        if (cells.boundary[v]) out.list.push_back(v);
+    return out;
+}
+
 } // namespace internal
 
 template <typename Validity>
-std::vector<size_t> movableElements(const CellVertices& cells, const Validity& valid, size_t elementCount)
+IndexList movableElements(const CellVertices& cells, const Validity& valid, size_t elementCount)
 {
+    IndexList out;
+    out.count = elementCount;
+    // Every vertex on the boundary (a surface mesh): every element is movable.
+    out.all = cells.boundaryCount == cells.positions.size();
+    if (out.all) return out;
     const size_t chunk = size_t(1) << 15;
     std::vector<std::vector<size_t>> parts((elementCount + chunk - 1) / chunk);
     tbb::parallel_for(size_t(0), parts.size(), [&](size_t c) {
@@ -52,55 +126,61 @@ std::vector<size_t> movableElements(const CellVertices& cells, const Validity& v
             if (movable) parts[c].push_back(e);
         }
     });
-    std::vector<size_t> all;
-    for (const auto& p : parts) all.insert(all.end(), p.begin(), p.end());
-    return all;
+    size_t total = 0;
+    for (const auto& p : parts) total += p.size();
+    reserveLarge(out.list, total);
+    for (const auto& p : parts) out.list.insert(out.list.end(), p.begin(), p.end());
+    return out;
 }
 
 template <typename Validity>
-size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid,
-                 const std::vector<size_t>& movable)
+size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid, const IndexList& movable)
 {
     const size_t n = cells.positions.size();
-    std::vector<std::atomic<unsigned char>> marks(n);
-    std::vector<char> moved(n, 0);
+    internal::Marks marks(n);
+    std::vector<char> moved;
+    assignLarge(moved, n, char(0));
     const int kHalvings = 30;
+    IndexList recheck; // after the first pass: the elements the last moves touched
     for (int pass = 0; pass <= kHalvings; ++pass) {
-        for (auto& m : marks) m.store(0, std::memory_order_relaxed);
-        if (internal::markInvalid(cells, valid, movable, marks) == 0) break;
+        if (pass > 0) {
+            recheck = internal::touching(movable, valid, marks);
+            marks.clear();
+        }
+        if (internal::markInvalid(cells, valid, pass == 0 ? movable : recheck, marks) == 0) break;
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t v = r.begin(); v != r.end(); ++v) {
-                if (!marks[v].load(std::memory_order_relaxed)) continue;
+                if (!marks[v]) continue;
                 moved[v] = 1;
                 const Vec3 c = cells.center(domain, v);
                 cells.positions[v] = pass == kHalvings ? c : c + 0.5 * (cells.positions[v] - c);
             }
         });
     }
-    size_t count = 0;
-    for (char m : moved) count += size_t(m);
-    return count;
+    return internal::countSet(moved);
 }
 
 template <typename Validity>
 ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
-                                    const Validity& valid, const std::vector<size_t>& movable)
+                                    const Validity& valid, const IndexList& movable)
 {
     const size_t n = cells.positions.size();
     // Positions before the move, of boundary vertices only (interior ones do not move).
-    std::vector<Index> boundary;
-    for (size_t v = 0; v < n; ++v)
-        if (cells.boundary[v]) boundary.push_back(Index(v));
-    std::vector<Vec3> before(boundary.size());
-    for (size_t i = 0; i < boundary.size(); ++i) before[i] = cells.positions[boundary[i]];
+    const IndexList boundary = internal::boundaryVertices(cells);
+    std::vector<Vec3> before;
+    resizeLarge(before, boundary.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) before[i] = cells.positions[boundary[i]];
+    });
     const double s = domain.stride;
-    std::vector<char> onSurface(n, 0);
+    std::vector<char> onSurface;
+    assignLarge(onSurface, n, char(0));
     // Tolerance: a thousandth of a voxel, in world units.
     const double tolerance = 1e-3 * std::cbrt(std::abs(domain.jacobian.det()));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
         DomainSampler sampler(domain);
         for (size_t i = r.begin(); i != r.end(); ++i) {
-            const Index v = boundary[i];
+            const size_t v = boundary[i];
             if (cells.tag[v] < 0) continue;
             const int term = cells.tag[v];
             const Vec3 lo = cells.cell[v].asVec3d() * s, hi = lo + Vec3(s);
@@ -125,24 +205,37 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
     });
     // Undo the moves around elements they invert, until none is inverted. Each pass undoes at
     // least one move (the positions before were valid), so this ends.
-    std::vector<std::atomic<unsigned char>> marks(n);
-    std::vector<char> reverted(n, 0);
-    for (;;) {
-        for (auto& m : marks) m.store(0, std::memory_order_relaxed);
-        if (internal::markInvalid(cells, valid, movable, marks) == 0) break;
-        for (size_t i = 0; i < boundary.size(); ++i) {
-            const Index v = boundary[i];
-            if (!marks[v].load(std::memory_order_relaxed)) continue;
-            cells.positions[v] = before[i];
-            reverted[v] = 1;
+    internal::Marks marks(n);
+    std::vector<char> reverted;
+    assignLarge(reverted, n, char(0));
+    IndexList recheck; // after the first pass: the elements the last reverts touched
+    for (bool first = true;; first = false) {
+        if (!first) {
+            recheck = internal::touching(movable, valid, marks);
+            marks.clear();
         }
+        if (internal::markInvalid(cells, valid, first ? movable : recheck, marks) == 0) break;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                const size_t v = boundary[i];
+                if (!marks[v]) continue;
+                cells.positions[v] = before[i];
+                reverted[v] = 1;
+            }
+        });
     }
     ProjectionResult result;
-    for (size_t v = 0; v < n; ++v) {
-        if (!cells.boundary[v]) continue;
-        if (onSurface[v] && !reverted[v]) ++result.moved;
-        else ++result.kept;
-    }
+    result.moved = tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, boundary.size()), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t m) {
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                const size_t v = boundary[i];
+                m += size_t(onSurface[v] && !reverted[v]);
+            }
+            return m;
+        },
+        [](size_t a, size_t b) { return a + b; });
+    result.kept = boundary.size() - result.moved;
     return result;
 }
 

@@ -1,0 +1,106 @@
+/// @file LeafBlock.h
+/// @brief A leaf of a tree and its 26 neighbours, probed once, so that the per-voxel neighbour
+/// reads of a pass (3x3x3 stencils, cell corners, edge ends) are direct buffer reads instead
+/// of accessor lookups that miss whenever the stencil crosses into the next leaf.
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <type_traits>
+
+namespace vdbmesh {
+namespace contour {
+
+/// The 3x3x3 leaves around the leaf holding @a origin of a tree with 8^3 leaves; reads any voxel
+/// whose leaf-local coordinates (relative to the block's origin) lie in [-8, 15].
+template <typename TreeT>
+class LeafBlock {
+public:
+    using LeafT = typename TreeT::LeafNodeType;
+    using ValueT = typename TreeT::ValueType;
+    static_assert(LeafT::DIM == 8, "LeafBlock assumes 8^3 leaves");
+    /// Mask leaves have no value buffer to point into.
+    static constexpr bool kMask = std::is_same<ValueT, bool>::value;
+
+    /// Probes the neighbours of the leaf at (leaf-aligned) @a origin through @a acc.
+    template <typename AccessorT>
+    void read(AccessorT& acc, const openvdb::Coord& origin)
+    {
+        mOrigin = origin;
+        for (int s = 0; s < 27; ++s) {
+            const openvdb::Coord o = origin.offsetBy(8 * (s / 9 - 1), 8 * ((s / 3) % 3 - 1), 8 * (s % 3 - 1));
+            mLeaf[s] = acc.probeConstLeaf(o);
+            if constexpr (!kMask) mData[s] = mLeaf[s] ? mLeaf[s]->buffer().data() : nullptr;
+            if (!mLeaf[s]) {
+                mTileOn[s] = acc.isValueOn(o);
+                mTile[s] = acc.getValue(o);
+            }
+        }
+    }
+
+    const openvdb::Coord& origin() const { return mOrigin; }
+
+    /// True when global point @a c lies within the block's reach.
+    bool covers(const openvdb::Coord& c) const
+    {
+        const int x = c.x() - mOrigin.x(), y = c.y() - mOrigin.y(), z = c.z() - mOrigin.z();
+        return x >= -8 && x < 16 && y >= -8 && y < 16 && z >= -8 && z < 16;
+    }
+
+    /// Active state at local (x, y, z), each in [-8, 15].
+    bool isOn(int x, int y, int z) const
+    {
+        const int s = slot(x, y, z);
+        return mLeaf[s] ? mLeaf[s]->getValueMask().isOn(offset(x, y, z)) : mTileOn[s];
+    }
+
+    /// Value at local (x, y, z), each in [-8, 15].
+    ValueT value(int x, int y, int z) const
+    {
+        const int s = slot(x, y, z);
+        if constexpr (kMask) return mLeaf[s] ? mLeaf[s]->getValue(offset(x, y, z)) : mTile[s];
+        else return mData[s] ? mData[s][offset(x, y, z)] : mTile[s];
+    }
+
+    /// Active states of the 8 voxels (x, y, z0..z0+7) as bit k for z0 + k; z0 is -8, 0 or 8.
+    /// A mask word holds a leaf's z rows as bytes, so this is one byte read.
+    unsigned zByte(int x, int y, int z0) const
+    {
+        const int s = slot(x, y, z0);
+        if (mLeaf[s]) return mLeaf[s]->getValueMask().template getWord<uint8_t>(((x & 7) << 3) | (y & 7));
+        return mTileOn[s] ? 0xFFu : 0u;
+    }
+
+    /// Active states of (x, y, -1..8) as bit k for z = k - 1: a leaf row and its two ends.
+    unsigned zRow(int x, int y) const
+    {
+        return (zByte(x, y, -8) >> 7) | (zByte(x, y, 0) << 1) | ((zByte(x, y, 8) & 1u) << 9);
+    }
+
+    bool isOn(const openvdb::Coord& c) const
+    {
+        return isOn(c.x() - mOrigin.x(), c.y() - mOrigin.y(), c.z() - mOrigin.z());
+    }
+    ValueT value(const openvdb::Coord& c) const
+    {
+        return value(c.x() - mOrigin.x(), c.y() - mOrigin.y(), c.z() - mOrigin.z());
+    }
+
+private:
+    // Local coordinate l in [-8, 15] is in neighbour (l >> 3) + 1 (arithmetic shift), at l & 7.
+    static int slot(int x, int y, int z) { return ((x >> 3) + 1) * 9 + ((y >> 3) + 1) * 3 + ((z >> 3) + 1); }
+    static openvdb::Index offset(int x, int y, int z)
+    {
+        return openvdb::Index(((x & 7) << 6) | ((y & 7) << 3) | (z & 7));
+    }
+
+    openvdb::Coord mOrigin;
+    const LeafT* mLeaf[27];
+    const ValueT* mData[27]; ///< value buffers (non-mask trees)
+    bool mTileOn[27];
+    ValueT mTile[27];
+};
+
+} // namespace contour
+} // namespace vdbmesh
