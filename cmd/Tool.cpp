@@ -480,6 +480,10 @@ void Tool::doSmooth(const ParsedAction& a)
          << report.minScaledJacobianAfter << ", worst condition " << report.maxConditionBefore
          << " -> " << report.maxConditionAfter;
     mNotes.push_back(line.str());
+    // Warnings (elements left inverted, a result undone) always reach the user; the rest of the
+    // smoother's notes with -verbose.
+    for (const std::string& note : report.notes)
+        if (mVerbose || note.rfind("WARNING", 0) == 0) mNotes.push_back(note);
 }
 
 void Tool::doQuality(const ParsedAction& a)

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Clip.h>
+#include <tbb/global_control.h>
 
 #include <iostream>
 
@@ -63,7 +64,7 @@ TEST(SmoothScan, MriSubBoxUntangledAndImproved)
     EXPECT_GE(worst, layered.metrics[int(Metric::ScaledJacobian)].worst);
     // The figure reached (the target for scans is 0.3; see the report): well above the
     // contoured mesh's near-flat hexes.
-    EXPECT_GE(worst, 0.02);
+    EXPECT_GE(worst, 0.04);
     EXPECT_GT(worst, before.metrics[int(Metric::ScaledJacobian)].worst);
     EXPECT_GT(after.metrics[int(Metric::ScaledJacobian)].average, layered.metrics[int(Metric::ScaledJacobian)].average);
 
@@ -89,6 +90,48 @@ TEST(SmoothScan, MriSubBoxUntangledAndImproved)
     // 0.6 voxel off (level 1, projections refused to keep hexes valid), and smoothing brings
     // them closer as far as no element degrades. Assert that progress, not the target.
     EXPECT_LT(smoothedDistance, 0.8 * contouredDistance);
+    const test::HexCheck h = test::checkHexes(mesh);
+    EXPECT_TRUE(h.conforming) << h.problem;
+    EXPECT_TRUE(h.boundaryMatches) << h.problem;
+}
+
+// A sub-box around a fold of the scan where the scaled-Jacobian untangler stalls: a buffer twin
+// sits on its original, so every move of either inverts a layer corner (before the convex
+// Jacobian stage, 1 hex stayed inverted here, as 2 did on the whole scan at level 1).
+TEST(SmoothScan, MriFoldUntangledByTheJacobianStage)
+{
+    const Volume volume = brainBox({83, 73, 35}, {113, 103, 65});
+    ContourOptions co;
+    co.level = 1;
+    const HexMesh input = insertBufferLayer(contourHexes(volume, co));
+    const QualityReport layered = measureQuality(input, Convention::Verdict);
+    ASSERT_GT(layered.inverted, 0u) << "the box must start tangled for this test to mean anything";
+    const SurfaceProjector project = isosurfaceProjector(volume, co);
+    // The last-resort stages and the pattern search run per colour class too: same result on
+    // 1 and 2 threads.
+    HexMesh one = input, mesh = input;
+    SmoothReport r;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        smoothHexMesh(one, project, SmoothOptions{});
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        smoothHexMesh(mesh, project, SmoothOptions{}, &r);
+    }
+    size_t differ = 0;
+    for (size_t v = 0; v < mesh.points.size(); ++v) differ += !(one.points[v] == mesh.points[v]);
+    EXPECT_EQ(differ, 0u);
+    const QualityReport after = measureQuality(mesh, Convention::Verdict);
+    std::cout << test::qualityRow("MRI fold + layer", layered) << "\n"
+              << test::qualityRow("MRI fold smoothed", after) << "\n";
+    for (const std::string& n : r.notes) std::cout << "  " << n << "\n";
+    EXPECT_EQ(after.inverted, 0u);
+    EXPECT_EQ(r.invertedAfter, 0u);
+    EXPECT_EQ(test::checkHexes(mesh).inverted, 0u);
+    EXPECT_EQ(after.metrics[int(Metric::ScaledJacobian)].worst, r.minScaledJacobianAfter);
+    EXPECT_GE(r.minScaledJacobianAfter, 0.02);
+    for (const std::string& n : r.notes) EXPECT_EQ(n.find("WARNING"), std::string::npos) << n;
     const test::HexCheck h = test::checkHexes(mesh);
     EXPECT_TRUE(h.conforming) << h.problem;
     EXPECT_TRUE(h.boundaryMatches) << h.problem;

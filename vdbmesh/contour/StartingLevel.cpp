@@ -211,7 +211,7 @@ LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& opti
             return LevelChoice{k, why.str()};
         }
         strays.str("");
-        strays << "; level " << k << "'s strays " << worst << " voxel";
+        strays << "; level " << k << "'s surface strays " << worst << " voxel";
     }
     if (bound == 0) why << "0 (" << boundWhy << ")";
     else why << "0 (" << strays.str().substr(2) << ", over eps=" << tol << "; " << boundWhy << ")";

@@ -69,7 +69,10 @@ struct LocalEval {
 /// What a pass minimizes: untangling, the smooth minimum of the normalized Jacobians; shaping,
 /// the sum of squared condition numbers (all corners toward the ideal cube); worst, the smooth
 /// minimum of scaled Jacobians and scaled inverse condition numbers (the worst corner first).
-enum class Mode { Untangle, Shape, Worst };
+/// UntangleJacobian: a squared hinge on the Jacobians (divided by h^3) at the Verdict points;
+/// each is affine in any one vertex, so the energy is convex in the moving vertex and a
+/// descent cannot stall in a local minimum of that vertex (the last-resort untangling stage).
+enum class Mode { Untangle, UntangleJacobian, Shape, Worst };
 
 /// What an element model needs to score its corners.
 struct ScoreParams {
@@ -156,19 +159,25 @@ public:
         return bad;
     }
 
-    /// Untangling passes until no element is inverted; returns the passes run. Three stages,
+    /// Untangling passes until no element is inverted; returns the passes run. Four stages,
     /// each entered when the previous one stalls (a pass moves nothing, or the inverted count
     /// has not dropped for a few passes): (1) every vertex as classified; (2) feature vertices
     /// (edge, corner) of inverted elements slide on their surface, a valid mesh coming before a
-    /// sharp crease; (3) boundary vertices of inverted elements leave their surface, and are
-    /// pulled back onto it afterwards as far as no element inverts (backtracking). @a freed
-    /// counts the vertices of stages 2 and 3, @a offSurface those left off their surface.
+    /// sharp crease; (3) boundary vertices of inverted elements leave their surface; (4) the
+    /// vertices of inverted elements and of the elements around them, boundary ones too, move
+    /// freely on the convex Jacobian hinge (Mode::UntangleJacobian), which the scaled hinge's
+    /// local minima (a buffer twin collapsed onto its original, a folded boundary fan) do not
+    /// stop. Vertices that left their surface are pulled back onto it afterwards as far as no
+    /// element inverts (backtracking). @a freed counts the vertices of stages 2 to 4,
+    /// @a offSurface those left off their surface.
     int untangle(int maxPasses, size_t& moves, size_t* freed = nullptr, size_t* offSurface = nullptr)
     {
+        constexpr int kLastStage = 4;
         int pass = 0, stage = 1;
         size_t bestCount = std::numeric_limits<size_t>::max();
         int sinceBest = 0;
         std::vector<char> relaxed(mPoints.size(), 0), left(mPoints.size(), 0);
+        const auto& elements = mModel.elements();
         for (; pass < maxPasses; ++pass) {
             const std::vector<char> bad = invertedElements();
             std::vector<char> active(mPoints.size(), 0);
@@ -176,15 +185,24 @@ public:
             for (size_t e = 0; e < bad.size(); ++e) {
                 if (!bad[e]) continue;
                 ++badCount;
-                for (Index v : mModel.elements()[e]) active[v] = 1;
+                for (Index v : elements[e]) active[v] = 1;
             }
             if (badCount == 0) break;
             if (badCount < bestCount) {
                 bestCount = badCount;
                 sinceBest = 0;
-            } else if (++sinceBest >= 3 && stage < 3) {
+            } else if (++sinceBest >= 3 && stage < kLastStage) {
                 ++stage;
                 sinceBest = 0;
+            }
+            if (stage == kLastStage) {
+                // The neighbourhood takes part: a collapsed layer needs its neighbours to open.
+                const std::vector<char> core = active;
+                for (size_t v = 0; v < core.size(); ++v) {
+                    if (!core[v]) continue;
+                    for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
+                        for (Index u : elements[*e]) active[u] = 1;
+                }
             }
             for (size_t v = 0; v < active.size(); ++v) {
                 if (!active[v]) continue;
@@ -197,10 +215,10 @@ public:
                     left[v] = 1;
                 }
             }
-            const size_t moved = runPass(Mode::Untangle, &active);
+            const size_t moved = runPass(stage == kLastStage ? Mode::UntangleJacobian : Mode::Untangle, &active);
             moves += moved;
             if (moved == 0) {
-                if (stage == 3) {
+                if (stage == kLastStage) {
                     ++pass;
                     break;
                 }
@@ -432,7 +450,7 @@ private:
     bool better(Mode mode, const LocalEval& s, const LocalEval& old) const
     {
         if (!(s.energy < old.energy) || s.inverted > old.inverted) return false;
-        if (mode == Mode::Untangle) return true;
+        if (mode == Mode::Untangle || mode == Mode::UntangleJacobian) return true;
         if (mode == Mode::Shape)
             return s.minScaled >= std::min(old.minScaled, mFloorScaled) &&
                    s.maxCondition <= std::max({old.maxCondition, mCeilingCondition, mOptions.targetCondition});
@@ -462,48 +480,53 @@ private:
         mCeilingCondition = worst.second;
     }
 
-    /// Moves one vertex: (untangling) a Laplacian try, then line-searched descent steps on the
-    /// smooth energy, each kept only when better(). Returns whether it moved.
-    bool improveVertex(Index v, Mode mode)
+    /// Where the descent stalls at a poor corner, a derivative-free try: the 26 directions of a
+    /// cube's neighbours (constrained to the vertex's freedom) at steps from 0.3 down to 0.01 of
+    /// the local size; the candidate that raises the smallest incident scaled Jacobian most
+    /// (by at least kPatternGain) is kept. The worst corner's quality is not smooth where two
+    /// corners tie or an edge has collapsed (a buffer twin on its original, whose corners
+    /// depend on the direction to it only), and there a gradient points nowhere useful.
+    bool patternSearch(Index v, double h, const ScoreParams& params, Vec3& x, LocalEval& state)
     {
-        if (mKind[v] == Kind::Fixed) return false;
-        const double h = localSize(v);
-        if (!(h > 0)) return false;
-        ScoreParams params;
-        params.mode = mode;
-        params.sharpness = mode == Mode::Untangle ? 10.0 : mOptions.sharpness;
-        params.conditionScale = mOptions.targetScaledJacobian * mOptions.targetCondition;
-        params.size = h;
-
-        Vec3 x = mPoints[v];
-        LocalEval state = evalAt(v, x, params);
-        if (mode != Mode::Untangle && state.inverted == 0 && state.minScaled > mOptions.skipAbove &&
-            state.maxCondition < mOptions.skipCondition)
-            return false;
-        bool moved = false;
-
-        if (mode == Mode::Untangle) {
-            Vec3 mean(0.0);
-            for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) mean += mPoints[*u];
-            mean /= double(mEdges.count(v));
-            Vec3 d = mean - x;
-            if (constrainDirection(v, d)) {
-                const Vec3 y = constrain(v, x + d);
+        Vec3 best = x;
+        LocalEval bestEval = state;
+        const double ceiling = std::max(state.maxCondition, mOptions.targetCondition);
+        for (double step : kPatternSteps) {
+            forEachPatternDirection([&](Vec3 d) {
+                if (!constrainDirection(v, d)) return;
+                const double len = d.length();
+                if (!(len > 1e-12)) return;
+                const Vec3 y = constrain(v, x + d * (step * h / len));
                 const LocalEval s = evalAt(v, y, params);
-                if (better(mode, s, state)) {
-                    x = y;
-                    state = s;
-                    moved = true;
+                if (s.inverted > state.inverted || s.maxCondition > ceiling) return;
+                if (s.minScaled > bestEval.minScaled) {
+                    best = y;
+                    bestEval = s;
                 }
-            }
+            });
+            // The largest step that gains wins: smaller ones only refine it.
+            if (bestEval.minScaled >= state.minScaled + kPatternGain) break;
         }
+        if (!(bestEval.minScaled >= state.minScaled + kPatternGain)) return false;
+        x = best;
+        state = bestEval;
+        return true;
+    }
 
-        // The difference step follows the shortest edge too: a thin buffer hex changes on the
-        // scale of its thickness, far below the mean edge.
-        double shortest = h;
-        for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u)
-            shortest = std::min(shortest, (mPoints[*u] - x).length());
-        const double delta = std::max(1e-4 * std::min(h, 10.0 * shortest), 1e-9 * h);
+    /// The 26 directions to a cube's neighbours, unnormalized.
+    template <typename F> static void forEachPatternDirection(F&& f)
+    {
+        for (int i = -1; i <= 1; ++i)
+            for (int j = -1; j <= 1; ++j)
+                for (int k = -1; k <= 1; ++k)
+                    if (i || j || k) f(Vec3{double(i), double(j), double(k)});
+    }
+
+    /// Up to innerSteps line-searched descent steps of vertex @a v from @a x (energy and quality
+    /// @a state), each kept only when better(); returns whether any was kept.
+    bool descend(Index v, Mode mode, const ScoreParams& params, double h, double delta, Vec3& x, LocalEval& state)
+    {
+        bool moved = false;
         for (int step = 0; step < mOptions.innerSteps; ++step) {
             // Forward differences: the energy at x is known, and the line search below only
             // needs a descent direction.
@@ -535,13 +558,67 @@ private:
             if (!accepted) break;
             moved = true;
         }
+        return moved;
+    }
+
+    /// Moves one vertex: (untangling) a Laplacian try, then line-searched descent steps on the
+    /// smooth energy, each kept only when better(). Returns whether it moved.
+    bool improveVertex(Index v, Mode mode)
+    {
+        if (mKind[v] == Kind::Fixed) return false;
+        const double h = localSize(v);
+        if (!(h > 0)) return false;
+        ScoreParams params;
+        params.mode = mode;
+        const bool untangling = mode == Mode::Untangle || mode == Mode::UntangleJacobian;
+        params.sharpness = untangling ? 10.0 : mOptions.sharpness;
+        params.conditionScale = mOptions.targetScaledJacobian * mOptions.targetCondition;
+        params.size = h;
+
+        Vec3 x = mPoints[v];
+        LocalEval state = evalAt(v, x, params);
+        if (!untangling && state.inverted == 0 && state.minScaled > mOptions.skipAbove &&
+            state.maxCondition < mOptions.skipCondition)
+            return false;
+        bool moved = false;
+
+        if (untangling) {
+            Vec3 mean(0.0);
+            for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) mean += mPoints[*u];
+            mean /= double(mEdges.count(v));
+            Vec3 d = mean - x;
+            if (constrainDirection(v, d)) {
+                const Vec3 y = constrain(v, x + d);
+                const LocalEval s = evalAt(v, y, params);
+                if (better(mode, s, state)) {
+                    x = y;
+                    state = s;
+                    moved = true;
+                }
+            }
+        }
+
+        // The difference step follows the shortest edge too: a thin buffer hex changes on the
+        // scale of its thickness, far below the mean edge.
+        double shortest = h;
+        for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u)
+            shortest = std::min(shortest, (mPoints[*u] - x).length());
+        const double delta = std::max(1e-4 * std::min(h, 10.0 * shortest), 1e-9 * h);
+        moved = descend(v, mode, params, h, delta, x, state) || moved;
+        if (!moved && mode == Mode::Worst && state.minScaled < mOptions.featureFloor)
+            moved = patternSearch(v, h, params, x, state);
         if (!moved) return false;
         // Only a move of some size wakes the neighbours for the next pass; while untangling any
         // kept move counts (a sliver's repair is a move on the scale of its thickness).
         const double distance = (x - mPoints[v]).length();
         mPoints[v] = x;
-        return mode == Mode::Untangle || distance > mOptions.activeMove * h;
+        return untangling || distance > mOptions.activeMove * h;
     }
+
+    /// Pattern search (see patternSearch): steps as fractions of the local size, and the
+    /// smallest rise of the worst incident scaled Jacobian that counts.
+    static constexpr double kPatternSteps[] = {0.3, 0.1, 0.03, 0.01};
+    static constexpr double kPatternGain = 1e-3;
 
     const Model& mModel;
     std::vector<Vec3>& mPoints;

@@ -25,9 +25,19 @@ constexpr double kInvertedEnergy = 1e8;
 /// plain) Jacobian, so an inverted sliver of a buffer layer weighs as much as a large hex.
 constexpr double kUntangleAim = 0.25;
 
+/// The last-resort untangler pushes every Jacobian (divided by the cube of the local size, 1
+/// for a unit cube's corner) above this.
+constexpr double kJacobianAim = 0.1;
+
 inline double untangleEnergy(double scaled)
 {
     const double gap = std::max(0.0, kUntangleAim - scaled);
+    return gap * gap;
+}
+
+inline double jacobianUntangleEnergy(double normalized)
+{
+    const double gap = std::max(0.0, kJacobianAim - normalized);
     return gap * gap;
 }
 
@@ -53,6 +63,7 @@ inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double ja
     if (corner) ev.maxCondition = std::max(ev.maxCondition, condition);
     switch (p.mode) {
     case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
+    case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
     case Mode::Shape: ev.energy += det > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled); break;
     case Mode::Worst:
         ev.energy += penalty(p.sharpness, scaled);
@@ -135,6 +146,7 @@ struct QuadModel {
             ev.maxCondition = std::max(ev.maxCondition, condition);
             switch (p.mode) {
             case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
+            case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
             case Mode::Shape:
                 ev.energy += area > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled);
                 break;
@@ -186,6 +198,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
     r.minScaledJacobianBefore = before.metrics[int(Metric::ScaledJacobian)].worst;
     r.maxConditionBefore = before.metrics[int(Metric::Condition)].worst;
     r.notes.push_back(kindCounts(kind));
+    const std::vector<Vec3> input = mesh.points; // restored if the passes made things worse
 
     Improver<Model> improver(model, mesh.points, std::move(kind), std::move(tag), std::move(feature), project,
                              options);
@@ -218,13 +231,24 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                               ") slid on their surface");
     }
 
-    const QualityReport after = measureQuality(mesh, Convention::Verdict);
+    QualityReport after = measureQuality(mesh, Convention::Verdict);
+    // The guarantee: never more inverted elements, never a lower worst scaled Jacobian. Every
+    // kept move checks its own elements, so this only trips on what a local check cannot see
+    // (elements measured differently by measureQuality); then the input stands.
+    if (after.inverted > before.inverted ||
+        after.metrics[int(Metric::ScaledJacobian)].worst < r.minScaledJacobianBefore) {
+        mesh.points = input;
+        after = before;
+        r.notes.push_back("WARNING: smoothing would have left more inverted elements or a lower worst scaled "
+                          "Jacobian; the input points are kept");
+    }
     r.invertedAfter = after.inverted;
     r.minScaledJacobianAfter = after.metrics[int(Metric::ScaledJacobian)].worst;
     r.maxConditionAfter = after.metrics[int(Metric::Condition)].worst;
     if (r.invertedAfter)
-        r.notes.push_back(std::to_string(r.invertedAfter) +
-                          " element(s) still inverted: their vertices are fixed or boxed in by fixed ones");
+        r.notes.push_back("WARNING: " + std::to_string(r.invertedAfter) +
+                          " element(s) still inverted: their vertices are fixed, or no move of one vertex "
+                          "at a time repairs them");
 }
 
 } // namespace

@@ -9,13 +9,20 @@
 /// incident element inverts and the worst quality bound holds:
 /// - untangling (squared hinge on the scaled Jacobians below 0.25): no incident element
 ///   inverts; feature vertices of inverted elements slide on their surface once the plain
-///   passes stall, and boundary vertices leave it once those stall too (pulled back afterwards
-///   as far as no element inverts);
+///   passes stall, and boundary vertices leave it once those stall too; last, the vertices of
+///   the inverted elements and their neighbours move freely on a squared hinge of the plain
+///   Jacobians, convex in each vertex (so no vertex stalls in a local minimum); vertices that
+///   left their surface are pulled back afterwards as far as no element inverts;
 /// - shaping (sum of squared condition numbers, METHOD.md section 5 (b)): every incident
 ///   element stays above the mesh's worst scaled Jacobian at the start of the pass;
 /// - worst-first (smooth minimum of scaled Jacobians and inverse condition numbers, section 6):
-///   the smallest incident scaled Jacobian does not drop (the "smart" rule of section 5 (c)).
-/// So the mesh's minimum scaled Jacobian never decreases. Feature vertices of elements still
+///   the smallest incident scaled Jacobian does not drop (the "smart" rule of section 5 (c));
+///   where the gradient stalls under SmoothOptions::featureFloor, a pattern search (26
+///   directions, a few step sizes) raises it where the worst corner is not smooth.
+/// So the mesh's minimum scaled Jacobian never decreases; should the final measurement show
+/// more inverted elements or a lower minimum than the input (which the local checks exclude),
+/// the input points are restored and a note starting with "WARNING" says so, as does a note
+/// on elements left inverted. Feature vertices of elements still
 /// under SmoothOptions::featureFloor afterwards slide on their surface for more worst-first
 /// passes (quality before creases on noisy scans; a CAD part meeting the floor keeps them). Vertices are processed in colour
 /// classes (greedy colouring in vertex order; no two vertices of one colour share an element),
