@@ -78,43 +78,46 @@ std::pair<size_t, size_t> nonManifold(const std::vector<Quad>& quads, size_t poi
     return {badEdges, badVertices};
 }
 
+/// One line per case: sizes, digests of points, elements, the surface (@a surfaceDigest: tags,
+/// or boundary quads and tags) and point arrays, and the report's counts; non-manifold
+/// surfaces (@a surface) are flagged first.
+template <typename Elements>
+void printDigest(const std::string& name, const char* kind, const std::vector<Vec3>& points,
+                 const Elements& elements, const std::vector<Quad>& surface, const Digest& surfaceDigest,
+                 const std::vector<DataArray>& pointData, const ContourReport& r)
+{
+    const auto bad = nonManifold(surface, points.size());
+    if (bad.first || bad.second)
+        std::printf("%s: %zu non-manifold surface edges, %zu non-manifold surface vertices\n", name.c_str(),
+                    bad.first, bad.second);
+    Digest p, e;
+    p.all(points);
+    e.all(elements);
+    std::printf("%-26s %s %9zu points %9zu  P %016llx E %016llx S %016llx A %016llx  added %zu "
+                "projected %zu kept %zu pulled %zu\n",
+                name.c_str(), kind, elements.size(), points.size(), (unsigned long long)p.h,
+                (unsigned long long)e.h, (unsigned long long)surfaceDigest.h,
+                (unsigned long long)arraysDigest(pointData), r.addedPoints, r.projected,
+                r.projectionKept, r.pulledToCenter);
+}
+
 void printQuads(const std::string& name, const Volume& v, const ContourOptions& o)
 {
     ContourReport r;
     const QuadMesh m = contourQuads(v, o, &r);
-    const auto bad = nonManifold(m.quads, m.points.size());
-    if (bad.first || bad.second)
-        std::printf("%s: %zu non-manifold edges, %zu non-manifold vertices\n", name.c_str(), bad.first, bad.second);
-    Digest p, e, t;
-    p.all(m.points);
-    e.all(m.quads);
+    Digest t;
     t.all(m.tags);
-    std::printf("%-26s quads %9zu points %9zu  P %016llx E %016llx T %016llx A %016llx  added %zu "
-                "projected %zu kept %zu pulled %zu\n",
-                name.c_str(), m.quads.size(), m.points.size(), (unsigned long long)p.h,
-                (unsigned long long)e.h, (unsigned long long)t.h,
-                (unsigned long long)arraysDigest(m.pointData), r.addedPoints, r.projected,
-                r.projectionKept, r.pulledToCenter);
+    printDigest(name, "quads", m.points, m.quads, m.quads, t, m.pointData, r);
 }
 
 void printHexes(const std::string& name, const Volume& v, const ContourOptions& o)
 {
     ContourReport r;
     const HexMesh m = contourHexes(v, o, &r);
-    const auto bad = nonManifold(m.boundary, m.points.size());
-    if (bad.first || bad.second)
-        std::printf("%s: %zu non-manifold boundary edges, %zu non-manifold boundary vertices\n", name.c_str(), bad.first, bad.second);
-    Digest p, e, b;
-    p.all(m.points);
-    e.all(m.hexes);
+    Digest b;
     b.all(m.boundary);
     b.all(m.boundaryTags);
-    std::printf("%-26s hexes %9zu points %9zu  P %016llx E %016llx B %016llx A %016llx  added %zu "
-                "projected %zu kept %zu pulled %zu\n",
-                name.c_str(), m.hexes.size(), m.points.size(), (unsigned long long)p.h,
-                (unsigned long long)e.h, (unsigned long long)b.h,
-                (unsigned long long)arraysDigest(m.pointData), r.addedPoints, r.projected,
-                r.projectionKept, r.pulledToCenter);
+    printDigest(name, "hexes", m.points, m.hexes, m.boundary, b, m.pointData, r);
 }
 
 Volume sample(const std::string& name, double voxel)
