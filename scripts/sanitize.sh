@@ -53,7 +53,7 @@ tsan)
     # vdb_tool) must keep the system's library.
     options+=("-DCMAKE_BUILD_RPATH=$TBB_LIB")
     # The stages that run TBB loops.
-    default_ctest=(-R '^(ReadRaw|ReadItk|Contour|DualContour|Refine|Adapt|Smooth|Quality|fuzz)')
+    default_ctest=(-R '^(DualContour|StartingLevel|RealMeshes|Refine|Adapt|Templates|ErrorField|Smooth\.|SmoothScan|BufferLayer|VertexKinds)')
     ;;
 *)
     echo "usage: $0 asan|tsan [ctest args...]" >&2
