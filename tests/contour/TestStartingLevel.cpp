@@ -162,3 +162,31 @@ TEST(StartingLevel, TighterToleranceNeverChoosesACoarserLevel)
         previous = level;
     }
 }
+
+TEST(StartingLevel, ExteriorAndIntervalMeshesChooseTheirLevel)
+{
+    SampleParams p;
+    p.voxel = 0.02;
+    const Sample s = makeSample("sphere", p);
+    ContourOptions exterior = autoLevel(0.4);
+    exterior.region = Region::Exterior;
+    exterior.sphereRadius = 2.0;
+    ContourReport r;
+    const HexMesh outside = contourHexes(s.volume, exterior, &r);
+    EXPECT_GE(r.level, 1);
+    EXPECT_EQ(boundaryEuler(outside.boundary), (std::vector<long>{2, 2})); // the sphere and the outer sphere
+
+    ContourOptions interval = autoLevel(0.4);
+    interval.region = Region::Interval;
+    interval.iso = -0.04; // two voxels inside the narrow band on each side
+    interval.iso2 = 0.04;
+    const HexMesh shell = contourHexes(s.volume, interval, &r);
+    EXPECT_EQ(boundaryEuler(shell.boundary), (std::vector<long>{2, 2}));
+    // Both isosurfaces are within the tolerance at the chosen level.
+    ContourOptions at;
+    at.level = r.level;
+    for (double iso : {-0.04, 0.04}) {
+        at.iso = iso;
+        EXPECT_LE(surfaceDeviation(s.volume, iso, contourQuads(s.volume, at)), 0.4) << r.notes.front();
+    }
+}

@@ -17,6 +17,13 @@ grep -q "VTKFile" "$T/out.vtu" || fail "out.vtu is not a VTK XML file"
 grep -q "scaled_jacobian" "$T/out.vtu" || fail "out.vtu lacks the scaled_jacobian array from -quality"
 [ -s "$T/quality.txt" ] || fail "-quality printed nothing"
 
+# The default level=auto picks a level for every region and says which.
+for region in "region=exterior" "region=interval iso=-0.04 iso2=0.04"; do
+    "$VDBMESH" -sphere -hex $region -write "$T/region.vtu" 2>"$T/auto.txt" || fail "-hex $region (level=auto) exited $?: $(cat "$T/auto.txt")"
+    grep -q "level=auto: level [0-9]" "$T/auto.txt" || fail "-hex $region did not report its level: $(cat "$T/auto.txt")"
+    [ -s "$T/region.vtu" ] || fail "-hex $region wrote no mesh"
+done
+
 # A level set streamed from vdb_tool (vdb_tool writes a VDB to standard output as stdout.vdb).
 if command -v vdb_tool >/dev/null; then
     vdb_tool -sphere voxel=0.1 radius=1 -write stdout.vdb 2>/dev/null \

@@ -195,10 +195,14 @@ LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& opti
     for (int k = bound; k > 0; --k) {
         double worst = 0.0;
         for (double iso : isos) {
+            // The isosurface alone, as a quad surface (whatever region the hex mesh fills).
             ContourOptions o = options;
             o.autoLevel = false;
             o.level = k;
             o.iso = iso;
+            o.region = Region::Interior;
+            o.iso2.reset();
+            o.sphereRadius.reset();
             try {
                 worst = std::max(worst, surfaceDeviation(volume, iso, contourQuads(volume, o)));
             } catch (const InputError&) {
