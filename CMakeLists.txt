@@ -74,6 +74,13 @@ endif()
 add_library(vdbmesh INTERFACE)
 add_library(vdbmesh::vdbmesh ALIAS vdbmesh)
 target_link_libraries(vdbmesh INTERFACE ${VDBMESH_STAGES})
+# An instrumented install needs its sanitizer runtime in every program that links it.
+if(VDBMESH_SANITIZE)
+  target_link_options(vdbmesh INTERFACE -fsanitize=address,undefined)
+endif()
+if(VDBMESH_TSAN)
+  target_link_options(vdbmesh INTERFACE -fsanitize=thread)
+endif()
 
 add_subdirectory(cmd)
 

@@ -18,6 +18,8 @@ asan)
     options=(-DVDBMESH_SANITIZE=ON)
     # Leaks are errors; an UB report stops the test that caused it.
     export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
+    # One suppression: OpenVDB's own leak when a truncated .vdb throws mid-read (see the file).
+    export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$SRC/tests/lsan.supp:print_suppressions=0}
     export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
     default_ctest=()
     ;;
