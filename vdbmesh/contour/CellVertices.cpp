@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace vdbmesh {
@@ -90,9 +91,11 @@ struct CornerSamples {
         }
     }
 
-    /// The crossing (fine index space) and world normal on the edge from material corner
-    /// @a from to corner @a to of cell @a c; returns the surface crossed (first term violated).
-    int crossing(int from, int to, const Coord& c, Vec3& at, Vec3& normal) const
+    /// The crossing and normal on the edge from material corner @a from to corner @a to of
+    /// cell @a c: in the cell's own index space (crossing in [0,1]^3, index-space gradient)
+    /// when @a cellSpace, else in fine index space with a world normal. Returns the surface
+    /// crossed (the first term violated).
+    int crossing(int from, int to, const Coord& c, bool cellSpace, Vec3& at, Vec3& normal) const
     {
         int term = 0;
         while (term < terms && g[term][to] < 0.0) ++term;
@@ -102,14 +105,15 @@ struct CornerSamples {
         const double t = !(a < 0.0) ? 0.5 : !(b < 0.0) ? a / (a - b) : 1.0;
         const Vec3 pa(from & 1, (from >> 1) & 1, (from >> 2) & 1), pb(to & 1, (to >> 1) & 1, (to >> 2) & 1);
         const Vec3 local = pa + (pb - pa) * t;
-        at = c.asVec3d() + local;
+        at = cellSpace ? local : c.asVec3d() + local;
         const Domain& d = sampler->domain();
         if (d.terms[term].kind == Term::Kind::Grid) {
-            Vec3 gradient;
-            trilinear(g[term], local, gradient);
-            normal = d.inverseTranspose * gradient;
+            trilinear(g[term], local, normal);
+            if (!cellSpace) normal = d.inverseTranspose * normal;
         } else {
-            normal = sampler->worldGradient(term, at);
+            normal = sampler->worldGradient(term, c.asVec3d() + local);
+            // Back to index space (a direction: conformal maps scale it uniformly).
+            if (cellSpace) normal = d.jacobian.transpose() * normal;
         }
         return term;
     }
@@ -121,6 +125,7 @@ struct PlaceVertices {
     const CellLeaves* leaves;
     const std::vector<size_t>* offsets;
     CellVertices* out;
+    double tolerance; ///< projectionTolerance
 
     void operator()(const tbb::blocked_range<size_t>& range) const
     {
@@ -153,10 +158,12 @@ struct PlaceVertices {
         const int s = domain->stride;
         bool material[8];
         for (int i = 0; i < 8; ++i) material[i] = (corners >> i) & 1u;
-        // At stride 1 the cell's eight corner samples give every crossing and normal.
+        // At stride 1 the cell's eight corner samples give every crossing and normal; where the
+        // map is conformal, the QEF is set up and solved in the cell's own index space.
         CornerSamples samples;
         const bool cached = s == 1 && domain->terms.size() <= size_t(CornerSamples::kMaxTerms);
         if (cached) samples.read(sampler, grid, c);
+        const bool cellSpace = cached && domain->conformal;
         Qef qef;
         int crossings[4] = {0, 0, 0, 0};
         for (int axis = 0; axis < 3; ++axis) {
@@ -168,7 +175,7 @@ struct PlaceVertices {
                 Vec3 crossing, normal;
                 int term;
                 if (cached) {
-                    term = samples.crossing(from, to, c, crossing, normal);
+                    term = samples.crossing(from, to, c, cellSpace, crossing, normal);
                 } else {
                     const Coord a = fine(corner(c, from), s), b = fine(corner(c, to), s);
                     term = std::max(0, sampler.violated(b));
@@ -178,30 +185,70 @@ struct PlaceVertices {
                 // As normal.length() > 1e-12 then normal.normalize(), with one square root.
                 double length = normal.length();
                 if (!(length > 1e-12)) {
-                    normal = domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
-                             domain->indexToWorld(fine(corner(c, from), s).asVec3d());
+                    normal = cellSpace ? corner(Coord(0), to).asVec3d() - corner(Coord(0), from).asVec3d()
+                                       : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
+                                             domain->indexToWorld(fine(corner(c, from), s).asVec3d());
                     length = normal.length();
                 }
                 if (!openvdb::math::isApproxEqual(length, 0.0, 1.0e-7)) normal *= 1.0 / length;
                 // Solved around the cell centre for well-conditioned sums.
-                qef.add(domain->indexToWorld(crossing) - centre, normal);
+                qef.add(cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal);
                 ++crossings[std::min(term, 3)];
             }
         }
         const QefSolution solution = qef.solve();
-        Vec3 x = solution.point + centre;
         // Keep the vertex inside its cell, else fall back to the mass point.
-        const Vec3 index = domain->worldToIndex(x) / double(s) - c.asVec3d();
+        Vec3 local = cellSpace ? solution.point + Vec3(0.5)
+                               : domain->worldToIndex(solution.point + centre) / double(s) - c.asVec3d();
         const double tolerance = 1e-9;
-        if (!(index.x() >= -tolerance && index.y() >= -tolerance && index.z() >= -tolerance &&
-              index.x() <= 1 + tolerance && index.y() <= 1 + tolerance && index.z() <= 1 + tolerance))
-            x = solution.mass + centre;
+        const bool inside = local.x() >= -tolerance && local.y() >= -tolerance && local.z() >= -tolerance &&
+                            local.x() <= 1 + tolerance && local.y() <= 1 + tolerance && local.z() <= 1 + tolerance;
+        Vec3 x;
+        if (cellSpace) {
+            if (!inside) local = solution.mass + Vec3(0.5);
+            x = domain->indexToWorld(c.asVec3d() + local);
+        } else {
+            x = (inside ? solution.point : solution.mass) + centre;
+            if (!inside) local = domain->worldToIndex(x) / double(s) - c.asVec3d();
+        }
         out->positions[v] = x;
         out->rank[v] = static_cast<signed char>(solution.rank);
         int best = 0;
         for (int t = 1; t < 4; ++t)
             if (crossings[t] > crossings[best]) best = t;
         out->tag[v] = static_cast<signed char>(best);
+        if (cached && !out->projection.empty() && domain->terms[size_t(best)].kind == Term::Kind::Grid)
+            projectCandidate(samples.g[best], c, local, v);
+    }
+
+    /// projectOntoSurface's Newton steps (x <- x - grad g g / |grad g|^2 in world space, taken
+    /// in index space) from local point @a f on the trilinear interpolant of the cell's corner
+    /// values @a g: inside the cell it is the function the sampler would evaluate. Left to
+    /// projectOntoSurface when a step leaves the cell.
+    void projectCandidate(const double g[8], const Coord& c, Vec3 f, size_t v) const
+    {
+        const auto inCell = [](const Vec3& p) {
+            return p.x() >= 0 && p.y() >= 0 && p.z() >= 0 && p.x() < 1 && p.y() < 1 && p.z() < 1;
+        };
+        if (!inCell(f)) return;
+        const openvdb::math::Mat3d& metric = domain->inverseMetric;
+        Vec3 gradient;
+        double value = trilinear(g, f, gradient);
+        const double start = std::abs(value);
+        for (int step = 0; step < kProjectionSteps && std::abs(value) > tolerance; ++step) {
+            const Vec3 direction = metric * gradient;
+            const double g2 = gradient.dot(direction); // |world gradient|^2
+            if (!(g2 > 1e-24)) break;
+            f -= direction * (value / g2);
+            if (!inCell(f)) return;
+            value = trilinear(g, f, gradient);
+        }
+        if (!(std::isfinite(value) && std::abs(value) <= start)) {
+            out->projection[v] = CellVertices::kProjectionRejected;
+            return;
+        }
+        out->projected[v] = domain->indexToWorld(c.asVec3d() + f);
+        out->projection[v] = std::abs(value) <= tolerance ? CellVertices::kProjectedOn : CellVertices::kProjectedOff;
     }
 };
 
@@ -260,8 +307,13 @@ Vec3 edgeCrossing(const DomainSampler& sampler, int term, const Coord& from, con
     return to.asVec3d();
 }
 
+double projectionTolerance(const Domain& domain)
+{
+    return 1e-3 * std::cbrt(std::abs(domain.jacobian.det()));
+}
+
 CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& points,
-                               const openvdb::MaskTree& seeds, bool withInterior)
+                               const openvdb::MaskTree& seeds, bool withInterior, bool projectionCandidates)
 {
     CellVertices out;
     out.index = cellLeavesAround(seeds);
@@ -278,8 +330,12 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
     resizeLarge(out.boundary, total);
     assignLarge(out.tag, total, static_cast<signed char>(-1));
     assignLarge(out.rank, total, static_cast<signed char>(0));
+    if (projectionCandidates && domain.stride == 1) {
+        assignLarge(out.projection, total, CellVertices::kProjectLater);
+        resizeLarge(out.projected, total);
+    }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
-                      PlaceVertices{&domain, &leaves, &offsets, &out});
+                      PlaceVertices{&domain, &leaves, &offsets, &out, projectionTolerance(domain)});
     for (size_t b : boundaryCounts) out.boundaryCount += b;
     return out;
 }

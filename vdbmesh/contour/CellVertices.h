@@ -21,6 +21,14 @@ struct CellVertices {
     std::vector<signed char> rank;    ///< per boundary vertex: QEF rank (1 smooth, 2 edge, 3 corner)
     size_t boundaryCount = 0;
     int stride = 1;
+    /// At stride 1, the projection onto the isosurface worked out while the cell's corner
+    /// samples were at hand (projectOntoSurface's Newton steps on that cell's own trilinear
+    /// interpolant), per vertex: kProjectLater (none: moved since, or a step left the cell),
+    /// kProjectionRejected, kProjectedOff (accepted, not yet within tolerance) or
+    /// kProjectedOn; the point in @c projected. Empty when not asked for.
+    std::vector<signed char> projection;
+    std::vector<Vec3> projected;
+    static constexpr signed char kProjectLater = 0, kProjectionRejected = 1, kProjectedOff = 2, kProjectedOn = 3;
 
     /// World-space centre of vertex @a v's cell: a position where every element is valid.
     Vec3 center(const Domain& domain, size_t v) const
@@ -33,8 +41,27 @@ struct CellVertices {
 /// The cells searched are those within one of @a seeds: the surface points when only boundary
 /// cells are wanted, all material points otherwise.
 /// Vertex numbering follows the tree's leaf order, independent of the thread count.
+/// @param projectionCandidates  fill CellVertices::projection (used at stride 1 only)
 CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& points,
-                               const openvdb::MaskTree& seeds, bool withInterior);
+                               const openvdb::MaskTree& seeds, bool withInterior,
+                               bool projectionCandidates = false);
+
+/// Newton steps of the projection onto the isosurface at most.
+constexpr int kProjectionSteps = 8;
+
+/// The tolerance of projectOntoSurface: a thousandth of a voxel, in world units.
+double projectionTolerance(const Domain& domain);
+
+/// One step of the projection onto surface g = 0 from world point @a x, where g has the value
+/// @a g and world gradient @a gradient: x - gradient g / |gradient|^2 (false if the gradient
+/// vanishes).
+inline bool projectionStep(Vec3& x, double g, const Vec3& gradient)
+{
+    const double g2 = gradient.lengthSqr();
+    if (!(g2 > 1e-24)) return false;
+    x -= gradient * (g / g2);
+    return true;
+}
 
 /// Where the edge from material fine point @a from to non-material fine point @a to crosses
 /// surface @a term (fine index space), found on the finest grid along the edge.

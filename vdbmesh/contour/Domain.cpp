@@ -81,6 +81,14 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
     domain.inverse = domain.jacobian.inverse();
     domain.inverseTranspose = domain.inverse.transpose();
     domain.mirrored = domain.jacobian.det() < 0.0;
+    domain.inverseMetric = domain.inverse * domain.inverseTranspose;
+    // Conformal: J^T J = h^2 I (a voxel size with a rotation or mirror, no shear or stretch).
+    const openvdb::math::Mat3d metric = domain.jacobian.transpose() * domain.jacobian;
+    const double h2 = (metric(0, 0) + metric(1, 1) + metric(2, 2)) / 3.0;
+    domain.conformal = true;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            domain.conformal &= std::abs(metric(i, j) - (i == j ? h2 : 0.0)) <= 1e-12 * h2;
 
     const double iso = options.iso ? *options.iso : requireIso(volume);
     if (!std::isfinite(iso)) throw UsageError("iso must be a finite number");

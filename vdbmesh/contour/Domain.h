@@ -60,6 +60,12 @@ struct Domain {
     openvdb::math::Mat3d inverseTranspose;
     Vec3 translation{0.0};
     bool mirrored = false;         ///< the map reverses orientation (negative determinant)
+    /// J^-1 J^-T: a world step along a world gradient, seen in index space, is
+    /// inverseMetric * (index gradient) times the same factor.
+    openvdb::math::Mat3d inverseMetric;
+    /// J is a multiple of an orthogonal matrix: angles, planes' distances up to one factor, and
+    /// so QEF minimizers are the same in index space as in world space.
+    bool conformal = false;
     std::string source;
 
     Vec3 indexToWorld(const Vec3& index) const { return jacobian * index + translation; }

@@ -23,8 +23,8 @@ using namespace contour;
 
 void noCrossing(const Domain& domain, const Volume& volume)
 {
-    float lo = 0, hi = 0;
-    volume.grid->evalMinMax(lo, hi);
+    const openvdb::math::MinMax<float> range = openvdb::tools::minMax(volume.grid->tree());
+    const float lo = range.min(), hi = range.max();
     std::ostringstream os;
     os << "no crossing of the isovalue";
     if (domain.terms.size() && domain.terms[0].kind == Term::Kind::Grid)
@@ -65,7 +65,7 @@ Contour runContour(const Volume& volume, const ContourOptions& options, bool hex
                                "along an edge or at a corner) by adding " +
                                std::to_string(report.addedPoints) + " grid point(s)");
     clock.mark("manifold repair (and surface points)");
-    c.cells = buildCellVertices(c.domain, *c.points, hexMesh ? *c.points : *c.surface, hexMesh);
+    c.cells = buildCellVertices(c.domain, *c.points, hexMesh ? *c.points : *c.surface, hexMesh, options.project);
     clock.mark("cell vertices (QEF)");
     c.quads = buildBoundaryQuads(c.domain, *c.points, *c.surface, c.cells);
     clock.mark("boundary quads");

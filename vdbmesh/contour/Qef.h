@@ -22,6 +22,10 @@ public:
     QefSolution solve(double truncation = 0.1) const;
 
 private:
+    /// The minimizer offset (from the mass point, right-hand side @a r) when the system is of
+    /// rank 1 under @a truncation, without an eigen-decomposition; false otherwise.
+    bool solveSmoothPatch(const Vec3& r, double truncation, Vec3& x) const;
+
     double mAtA[6] = {0, 0, 0, 0, 0, 0}; // xx xy xz yy yz zz
     Vec3 mAtb{0.0};
     Vec3 mSum{0.0};

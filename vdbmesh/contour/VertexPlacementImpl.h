@@ -152,6 +152,7 @@ size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& vali
             for (size_t v = r.begin(); v != r.end(); ++v) {
                 if (!marks[v]) continue;
                 moved[v] = 1;
+                if (!cells.projection.empty()) cells.projection[v] = CellVertices::kProjectLater;
                 const Vec3 c = cells.center(domain, v);
                 cells.positions[v] = pass == kHalvings ? c : c + 0.5 * (cells.positions[v] - c);
             }
@@ -175,23 +176,28 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
     const double s = domain.stride;
     std::vector<char> onSurface;
     assignLarge(onSurface, n, char(0));
-    // Tolerance: a thousandth of a voxel, in world units.
-    const double tolerance = 1e-3 * std::cbrt(std::abs(domain.jacobian.det()));
+    const double tolerance = projectionTolerance(domain);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
         DomainSampler sampler(domain);
         for (size_t i = r.begin(); i != r.end(); ++i) {
             const size_t v = boundary[i];
             if (cells.tag[v] < 0) continue;
+            // Worked out while the vertex was placed (and it has not moved since).
+            const signed char done = cells.projection.empty() ? CellVertices::kProjectLater : cells.projection[v];
+            if (done != CellVertices::kProjectLater) {
+                if (done == CellVertices::kProjectionRejected) continue;
+                cells.positions[v] = cells.projected[v];
+                onSurface[v] = done == CellVertices::kProjectedOn;
+                continue;
+            }
             const int term = cells.tag[v];
             const Vec3 lo = cells.cell[v].asVec3d() * s, hi = lo + Vec3(s);
             Vec3 x = cells.positions[v];
             Vec3 grad;
             double g = sampler.valueAndGradient(term, domain.worldToIndex(x), grad);
             const double g0 = std::abs(g);
-            for (int step = 0; step < 8 && std::abs(g) > tolerance; ++step) {
-                const double g2 = grad.lengthSqr();
-                if (!(g2 > 1e-24)) break;
-                x -= grad * (g / g2);
+            for (int step = 0; step < kProjectionSteps && std::abs(g) > tolerance; ++step) {
+                if (!projectionStep(x, g, grad)) break;
                 g = sampler.valueAndGradient(term, domain.worldToIndex(x), grad);
             }
             const Vec3 at = domain.worldToIndex(x);
