@@ -11,6 +11,8 @@
 #include "Actions.h"
 
 #include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/contour/StartingLevel.h"
+#include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/core/MemoryBudget.h"
 #include "vdbmesh/inputs/ReadVolume.h"
@@ -389,8 +391,8 @@ void Tool::doHex(const ParsedAction& a)
 
 namespace {
 
-/// An upper estimate of the hexes contourHexes() builds: the material cells at the chosen
-/// level (level=auto: at the finest level, whose material points it computes as well).
+/// An upper estimate of the hexes contourHexes() builds: the material cells at the level of
+/// @a options (chosen already: not level=auto).
 std::uint64_t estimateHexCount(const Volume& volume, const ContourOptions& options, double iso)
 {
     const openvdb::FloatGrid& grid = *volume.grid;
@@ -407,8 +409,7 @@ std::uint64_t estimateHexCount(const Volume& volume, const ContourOptions& optio
         const double r = *options.sphereRadius / grid.voxelSize()[0];
         voxels = std::uint64_t(std::min(4.0 / 3.0 * 3.14159265358979 * r * r * r, 9e18));
     }
-    const int level = options.autoLevel ? 0 : options.level;
-    return voxels >> (3 * level);
+    return voxels >> (3 * options.level);
 }
 
 } // namespace
@@ -426,15 +427,26 @@ void Tool::pushMesh(const ParsedAction& a, const ContourOptions& options, bool h
     const MemoryBudget budget(memoryBudget(a));
     if (!mDry) {
         ContourReport report;
-        const bool adapt = criteria.kind != RefineCriteria::Kind::None;
         const double iso = options.iso ? *options.iso : requireIso(*source.volume);
         checkIsoInRange(*source.volume, iso, options.iso ? "-" + a.name() + ": iso=" : "iso=");
+        if (hex && options.autoLevel) {
+            // The hex mesh's size depends on the level: choose it first (as contourHexes would)
+            // so the budget is checked against the mesh this run builds.
+            StageClock clock(&report.times);
+            const LevelChoice choice = selectStartingLevel(*source.volume, options, true, options.maxLevel);
+            clock.mark("starting level");
+            report.notes.push_back(choice.why);
+            item.options.autoLevel = false;
+            item.options.level = choice.level;
+        }
+        const ContourOptions& chosen = item.options;
+        const bool adapt = criteria.kind != RefineCriteria::Kind::None;
         AdaptReport ar;
         if (hex) {
-            budget.require(estimateHexMeshBytes(estimateHexCount(*source.volume, options, iso)),
+            budget.require(estimateHexMeshBytes(estimateHexCount(*source.volume, chosen, iso)),
                            source.volume->source, "the hex mesh (-hex)",
                            "or a coarser level=");
-            item.hex = std::make_shared<HexMesh>(contourHexes(*source.volume, options, &report));
+            item.hex = std::make_shared<HexMesh>(contourHexes(*source.volume, chosen, &report));
             if (adapt)
                 *item.hex = adaptHexes(*item.hex, criteria, *source.volume, iso,
                                        isosurfaceProjector(*source.volume, options), &ar);

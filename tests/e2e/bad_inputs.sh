@@ -251,8 +251,14 @@ if truncate -s 50G "$T/big.raw" 2>/dev/null; then
     rm -f "$T/big.raw"
 fi
 # A normal run with a small budget fails cleanly, before anything is written.
-bad "sample:sphere" "the hex mesh (-hex) needs about" -sphere voxel=0.05 -hex memory=1M -write "$T/out.vtu"
+bad "sample:sphere" "the hex mesh (-hex) needs about" -sphere voxel=0.05 -hex level=0 memory=1M -write "$T/out.vtu"
 [ -e "$T/out.vtu" ] && { echo "FAIL: out.vtu written despite the budget"; failures=$((failures + 1)); }
+# The budget is checked at the level the run meshes: level=auto's choice (level 3 here) fits
+# in 8 MiB, where the finest level (1 GiB) does not.
+bad "sample:sphere" "the hex mesh (-hex) needs about" -sphere voxel=0.01 -hex level=0 memory=8M -write "$T/out.vtu"
+if ! "$VDBMESH" -sphere voxel=0.01 -hex memory=8M -write "$T/auto.vtu" 2>"$T/stderr" || [ ! -s "$T/auto.vtu" ]; then
+    echo "FAIL: level=auto within memory=8M: $(cat "$T/stderr")"; failures=$((failures + 1))
+fi
 bad "$T/ball.nii" "reading its 13824 samples needs about" -read "$T/ball.nii" memory=10K -quad -write "$OUT"
 bad "-read: memory=lots" "expected a size in GiB" -read "$T/ball.nii" memory=lots -quad -write "$OUT"
 # ... and the same run within the default budget succeeds.

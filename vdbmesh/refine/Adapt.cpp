@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 namespace vdbmesh {
 
@@ -183,14 +184,27 @@ double featureError(const Volume& volume, double iso, const Vec3& point, double 
     }
     double worst = 0.0;
     const openvdb::Coord a = openvdb::Coord::ceil(lo), b = openvdb::Coord::floor(hi);
+    // The fine values of the cell and a one-voxel border, read once (each voxel's gradient
+    // would read six neighbours again), z fastest as in OpenVDB's leaves.
+    const openvdb::Coord origin = a.offsetBy(-1), dim = (b - a).offsetBy(3);
+    if (dim.x() <= 2 || dim.y() <= 2 || dim.z() <= 2) return 0.0;
+    thread_local std::vector<float> values;
+    values.resize(size_t(dim.x()) * size_t(dim.y()) * size_t(dim.z()));
+    const size_t sy = size_t(dim.z()), sx = size_t(dim.y()) * sy;
+    {
+        size_t k = 0;
+        for (int x = 0; x < dim.x(); ++x)
+            for (int y = 0; y < dim.y(); ++y)
+                for (int z = 0; z < dim.z(); ++z) values[k++] = acc.getValue(origin.offsetBy(x, y, z));
+    }
     for (int z = a.z(); z <= b.z(); ++z)
         for (int y = a.y(); y <= b.y(); ++y)
             for (int x = a.x(); x <= b.x(); ++x) {
-                const openvdb::Coord p(x, y, z);
-                const double f = acc.getValue(p);
-                const double gx = 0.5 * (acc.getValue(p.offsetBy(1, 0, 0)) - acc.getValue(p.offsetBy(-1, 0, 0)));
-                const double gy = 0.5 * (acc.getValue(p.offsetBy(0, 1, 0)) - acc.getValue(p.offsetBy(0, -1, 0)));
-                const double gz = 0.5 * (acc.getValue(p.offsetBy(0, 0, 1)) - acc.getValue(p.offsetBy(0, 0, -1)));
+                const size_t k = size_t(x - origin.x()) * sx + size_t(y - origin.y()) * sy + size_t(z - origin.z());
+                const double f = values[k];
+                const double gx = 0.5 * (double(values[k + sx]) - double(values[k - sx]));
+                const double gy = 0.5 * (double(values[k + sy]) - double(values[k - sy]));
+                const double gz = 0.5 * (double(values[k + 1]) - double(values[k - 1]));
                 const double g = std::sqrt(gx * gx + gy * gy + gz * gz);
                 if (!(g > 1e-12) || std::abs(f - iso) > 2.0 * g) continue; // only near the surface
                 const double u = (x - lo.x()) / (hi.x() - lo.x()), v = (y - lo.y()) / (hi.y() - lo.y()),
