@@ -29,6 +29,8 @@
 #include <ostream>
 #include <sstream>
 
+#include <sys/resource.h>
+
 namespace vdbmesh {
 namespace cli {
 
@@ -132,6 +134,14 @@ void Tool::execute(bool dry)
                  << seconds << " s" << std::defaultfloat << "\n";
         }
         mErr << std::flush;
+    }
+    if (!dry && mVerbose) {
+        // What the whole run needed at its peak (grids, meshes and the stages' scratch).
+        rusage usage{};
+        if (getrusage(RUSAGE_SELF, &usage) == 0)
+            mErr << "vdbmesh: peak resident memory " << std::fixed << std::setprecision(2)
+                 << double(usage.ru_maxrss) / (1024.0 * 1024.0) << " GiB" << std::defaultfloat << "\n"
+                 << std::flush;
     }
 }
 

@@ -7,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cmake --build build --target bench_contour profile_contour fig17_table -j"$(nproc)"
+cmake --build build --target bench_contour profile_contour fig17_table vdbmesh_cli -j"$(nproc)"
 echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}' /proc/meminfo), $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
 build/tests/perf/bench_contour 100 200
 [ "${1:-}" = quick ] && exit 0
@@ -17,6 +17,11 @@ build/tests/perf/profile_contour quad 0 1000 1
 echo
 echo "== interior hexes of a radius-400 sphere at level 1 =="
 build/tests/perf/profile_contour hex 1 400 1
+echo
+echo "== adaptive interior hexes of a radius-1000 sphere (level=auto, err=feature eps=0.4, written as .vtu) =="
+out=$(mktemp -d)
+build/cmd/vdbmesh -verbose -sphere voxel=0.001 radius=1 -hex err=feature eps=0.4 -write "$out/r1000.vtu"
+rm -rf "$out"
 echo
 echo "== Fig. 17 table =="
 build/tests/perf/fig17_table

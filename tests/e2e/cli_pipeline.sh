@@ -57,5 +57,6 @@ grep -q "vdb=1" "$T/print.txt" || fail "-print does not list two volumes"
 grep -q "geo=0" "$T/print.txt" || fail "-print does not list the mesh"
 grep -q "^vdbmesh: -hex .*: [0-9.]* s$" "$T/verbose.txt" || fail "-verbose printed no time for -hex"
 grep -Eq "^vdbmesh: -hex: stage times: (starting level [0-9.]* s, )?material points [0-9.]* s, .*cell vertices \(QEF\) [0-9.]* s, .*hexes [0-9.]* s" "$T/verbose.txt" || fail "-verbose printed no per-stage times for -hex"
+grep -Eq "^vdbmesh: peak resident memory [0-9]+\.[0-9]{2} GiB$" "$T/verbose.txt" || fail "-verbose printed no peak memory"
 
 echo "cli_pipeline: all checks passed"
