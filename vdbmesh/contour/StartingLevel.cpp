@@ -1,6 +1,7 @@
 #include "vdbmesh/contour/StartingLevel.h"
 
 #include "vdbmesh/contour/Domain.h"
+#include "vdbmesh/contour/LeafBlock.h"
 #include "vdbmesh/contour/MaterialPoints.h"
 
 #include "vdbmesh/core/Error.h"
@@ -10,9 +11,11 @@
 
 #include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 namespace vdbmesh {
 
@@ -26,40 +29,48 @@ struct SignTestFailure {
     Coord first{std::numeric_limits<int>::max()}; ///< smallest failing midpoint (level-k coords)
 };
 
-/// Midpoints of level k+1's edges, faces and cubes near level k's surface whose sign no corner
-/// of their coarse element shares.
+/// Midpoints of level k+1's edges, faces and cubes whose sign no corner of their coarse
+/// element shares. Such a midpoint differs from a corner one step away along each odd axis, so
+/// a sign change lies between them: within one voxel of a surface point. So the leaves of
+/// @a surface and their neighbours hold every failure; they are scanned a z row at a time on
+/// the points' mask bytes, each midpoint once.
 SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTree& surface)
 {
-    openvdb::tree::LeafManager<const openvdb::MaskTree> leaves(surface);
+    std::vector<Coord> origins;
+    for (auto it = surface.cbeginLeaf(); it; ++it)
+        for (int n = 0; n < 27; ++n)
+            origins.push_back(it->origin().offsetBy(8 * (n / 9 - 1), 8 * ((n / 3) % 3 - 1), 8 * (n % 3 - 1)));
+    std::sort(origins.begin(), origins.end());
+    origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+    // Row bit k is z = k - 1 (LeafBlock::zRow); the leaf's own z = 0..7 by parity of z.
+    constexpr unsigned kEvenZ = 0x0AAu, kOddZ = 0x154u;
     auto reduce = [&](const tbb::blocked_range<size_t>& r, SignTestFailure f) {
         openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(points);
+        LeafBlock<openvdb::MaskTree> block;
         for (size_t n = r.begin(); n != r.end(); ++n) {
-            for (auto it = leaves.leaf(n).cbeginValueOn(); it; ++it) {
-                const Coord p = it.getCoord();
-                for (int dz = -1; dz <= 1; ++dz)
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const Coord q = p.offsetBy(dx, dy, dz);
-                            const bool odd[3] = {(q.x() & 1) != 0, (q.y() & 1) != 0, (q.z() & 1) != 0};
-                            if (!odd[0] && !odd[1] && !odd[2]) continue; // a coarse grid point
-                            const bool sign = acc.isValueOn(q);
-                            bool shared = false;
-                            for (int c = 0; c < 8 && !shared; ++c) {
-                                Coord corner = q;
-                                bool valid = true;
-                                for (int a = 0; a < 3; ++a) {
-                                    const int bit = (c >> a) & 1;
-                                    if (odd[a]) corner[a] += bit ? 1 : -1;
-                                    else if (bit) valid = false; // even axes have one corner value
-                                }
-                                if (valid) shared = acc.isValueOn(corner) == sign;
+            block.read(acc, origins[n]);
+            for (int x = 0; x < 8; ++x)
+                for (int y = 0; y < 8; ++y) {
+                    const unsigned sign = block.zRow(x, y);
+                    const bool px = x & 1, py = y & 1;
+                    unsigned failing = 0;
+                    for (int pz = 0; pz < 2; ++pz) {
+                        if (!px && !py && !pz) continue; // coarse grid points
+                        unsigned shared = 0;
+                        for (int sx = px ? -1 : 0; sx <= (px ? 1 : 0); sx += 2)
+                            for (int sy = py ? -1 : 0; sy <= (py ? 1 : 0); sy += 2) {
+                                const unsigned row = block.zRow(x + sx, y + sy);
+                                if (pz) shared |= ~((row >> 1) ^ sign) | ~((row << 1) ^ sign);
+                                else shared |= ~(row ^ sign);
                             }
-                            if (!shared) {
-                                ++f.count;
-                                if (q < f.first) f.first = q;
-                            }
-                        }
-            }
+                        failing |= ~shared & (pz ? kOddZ : kEvenZ);
+                    }
+                    for (; failing; failing &= failing - 1) {
+                        const Coord q = origins[n].offsetBy(x, y, __builtin_ctz(failing) - 1);
+                        ++f.count;
+                        if (q < f.first) f.first = q;
+                    }
+                }
         }
         return f;
     };
@@ -68,8 +79,7 @@ SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTre
         if (b.first < a.first) a.first = b.first;
         return a;
     };
-    return tbb::parallel_reduce(tbb::blocked_range<size_t>(0, leaves.leafCount()), SignTestFailure{},
-                                reduce, join);
+    return tbb::parallel_reduce(tbb::blocked_range<size_t>(0, origins.size()), SignTestFailure{}, reduce, join);
 }
 
 /// The coarsest level k <= @a maxLevel whose contour keeps level 0's topology, and why not k+1.
