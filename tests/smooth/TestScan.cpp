@@ -63,8 +63,9 @@ TEST(SmoothScan, MriSubBoxUntangledAndImproved)
     const double worst = after.metrics[int(Metric::ScaledJacobian)].worst;
     EXPECT_GE(worst, layered.metrics[int(Metric::ScaledJacobian)].worst);
     // The figure reached (the target for scans is 0.3; see the report): well above the
-    // contoured mesh's near-flat hexes.
-    EXPECT_GE(worst, 0.04);
+    // contoured mesh's near-flat hexes. The tether of the folded boundary fans
+    // (SmoothOptions::surfaceTether) takes this box to 0.31; without it, it stays at 0.046.
+    EXPECT_GE(worst, 0.25);
     EXPECT_GT(worst, before.metrics[int(Metric::ScaledJacobian)].worst);
     EXPECT_GT(after.metrics[int(Metric::ScaledJacobian)].average, layered.metrics[int(Metric::ScaledJacobian)].average);
 

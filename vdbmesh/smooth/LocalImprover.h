@@ -275,17 +275,35 @@ public:
             mKind = mStrict;
         }
         if (relaxedOut) *relaxedOut = relaxed;
+        if (mOptions.surfaceTether > 0 && worstPasses > 0) {
+            // Each round frees the vertices of the elements still under the target from where
+            // the last one settled; rounds go on while the mesh's worst rises.
+            updateBounds();
+            for (int round = 0; round < kTetherRounds; ++round) {
+                const double worst = mFloorScaled;
+                const int ran = tetherPhase(2 * worstPasses, moves);
+                passes += ran;
+                updateBounds();
+                if (ran == 0 || !(mFloorScaled > worst + kTetherGain)) break;
+            }
+        }
         return passes;
     }
+
+    /// Boundary vertices let off their surface by the tether rounds (SmoothOptions::surfaceTether).
+    size_t tethered() const { return mTetheredCount; }
 
     /// Last, every boundary vertex more than 1% of the local size off its surface (a feature the
     /// contouring could not project, a vertex the untangler let go) moves onto it, or as far
     /// toward it as keeps its elements valid and above the mesh's worst scaled Jacobian
     /// (halving the move up to 10 times), in vertex order. Returns the vertices moved.
-    size_t settleOnSurface()
+    /// @param floor  if given, a bound above the mesh's worst scaled Jacobian: no element drops
+    ///               under it, and none grows a condition number over the target or its own
+    size_t settleOnSurface(const double* floor = nullptr)
     {
         if (!mProject) return 0;
         updateBounds();
+        if (floor) mFloorScaled = std::max(mFloorScaled, *floor);
         size_t count = 0;
         ScoreParams params;
         for (size_t v = 0; v < mPoints.size(); ++v) {
@@ -299,7 +317,8 @@ public:
             for (int k = 0; k <= 10; ++k, t *= 0.5) {
                 const Vec3 y = x + (target - x) * t;
                 const LocalEval s = evalAt(Index(v), y, params);
-                if (s.inverted <= now.inverted && s.minScaled >= std::min(now.minScaled, mFloorScaled)) {
+                const bool shapeKept = !floor || s.maxCondition <= std::max(now.maxCondition, mOptions.targetCondition);
+                if (s.inverted <= now.inverted && s.minScaled >= std::min(now.minScaled, mFloorScaled) && shapeKept) {
                     mPoints[v] = y;
                     ++count;
                     break;
@@ -310,6 +329,61 @@ public:
     }
 
 private:
+    /// Whether @a v may leave its surface in the tether phase: a boundary vertex on one
+    /// surface that is not a sharp feature between flat sides.
+    bool mayLeaveSurface(Index v) const
+    {
+        if (mStrict[v] == Kind::Free || mTag[v] < 0) return false;
+        const bool weak = v < mWeak.size() && mWeak[v];
+        return mStrict[v] == Kind::Surface || weak;
+    }
+
+    /// The tether phase (SmoothOptions::surfaceTether): the boundary vertices of elements under
+    /// the target that hold a weak feature vertex (sharp features excepted), and all boundary
+    /// vertices of elements under the feature floor, move freely within their tether of the
+    /// surface for worst-first passes, then settle back toward it. Returns the passes run.
+    int tetherPhase(int budget, size_t& moves)
+    {
+        if (!mProject) return 0;
+        const auto& elements = mModel.elements();
+        std::vector<char> active(mPoints.size(), 0);
+        mTether.assign(mPoints.size(), 0.0);
+        mEverTethered.resize(mPoints.size(), 0);
+        size_t count = 0;
+        for (size_t e = 0; e < elements.size(); ++e) {
+            bool weakCorner = false;
+            for (Index v : elements[e]) weakCorner = weakCorner || (v < mWeak.size() && mWeak[v]);
+            LocalEval ev;
+            mModel.score(e, [&](Index u) -> const Vec3& { return mPoints[u]; }, ScoreParams{}, ev);
+            // Under the feature floor every feature gives way, as in optimize().
+            const bool all = ev.minScaled < mOptions.featureFloor;
+            if (!all && (!weakCorner || ev.minScaled >= mOptions.targetScaledJacobian)) continue;
+            for (Index v : elements[e]) {
+                const bool may = all ? mStrict[v] != Kind::Free && mTag[v] >= 0 : mayLeaveSurface(v);
+                if (!may || mTether[v] > 0) continue;
+                mTether[v] = mOptions.surfaceTether * localSize(v);
+                mKind[v] = Kind::Free;
+                ++count;
+                if (!mEverTethered[v]) ++mTetheredCount;
+                mEverTethered[v] = 1;
+            }
+            for (Index v : elements[e])
+                for (const Index* f = mIncident.begin(v); f != mIncident.end(v); ++f)
+                    for (Index u : elements[*f]) active[u] = 1;
+        }
+        int passes = 0;
+        if (count) {
+            passes = optimizePhase(Mode::Worst, budget, active, moves);
+            mKind = mStrict;
+            mTether.clear();
+            // Back toward the surface as far as no element drops under the target (or under
+            // its quality now, if that is lower): the tether's gains stay.
+            settleOnSurface(&mOptions.targetScaledJacobian);
+        }
+        mTether.clear();
+        return passes;
+    }
+
     /// Passes of one mode from the @a active vertices, until a pass moves nothing or @a budget
     /// passes ran; each next pass takes the vertices of the elements around a moved one.
     int optimizePhase(Mode mode, int budget, std::vector<char>& active, size_t& moves)
@@ -417,8 +491,17 @@ private:
     /// The candidate position: @a y constrained to the vertex's surface or edge line.
     Vec3 constrain(Index v, const Vec3& y) const
     {
-        if (mKind[v] == Kind::Free) return y;
+        if (mKind[v] == Kind::Free) return mTether.empty() || !(mTether[v] > 0) ? y : tetherTo(v, y);
         return mProject(y, mTag[v]);
+    }
+
+    /// @a y pulled toward its projection onto the vertex's surface until within the tether.
+    Vec3 tetherTo(Index v, const Vec3& y) const
+    {
+        const Vec3 onSurface = mProject(y, mTag[v]);
+        const Vec3 off = y - onSurface;
+        const double distance = off.length();
+        return distance > mTether[v] ? onSurface + off * (mTether[v] / distance) : y;
     }
 
     /// Projects a direction onto the vertex's freedom (tangent plane, edge line). False when
@@ -619,6 +702,9 @@ private:
     /// smallest rise of the worst incident scaled Jacobian that counts.
     static constexpr double kPatternSteps[] = {0.3, 0.1, 0.03, 0.01};
     static constexpr double kPatternGain = 1e-3;
+    /// Tether rounds at most, and the rise of the mesh's worst scaled Jacobian that earns another.
+    static constexpr int kTetherRounds = 3;
+    static constexpr double kTetherGain = 1e-3;
 
     const Model& mModel;
     std::vector<Vec3>& mPoints;
@@ -634,6 +720,9 @@ private:
     double mFloorScaled = -1.0, mCeilingCondition = kMetricUndefined; ///< see updateBounds()
     std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)
+    std::vector<double> mTether; ///< per vertex, in the tether phase: how far it may leave its surface
+    size_t mTetheredCount = 0;    ///< vertices tethered in any round
+    std::vector<char> mEverTethered;
 };
 
 /// Vertex kinds and tags from the boundary quads (hex: mesh.boundary; quad mesh: its quads):

@@ -229,6 +229,13 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                               std::to_string(options.featureFloor) + " (weak features: " +
                               std::to_string(std::max(options.featureFloor, options.targetScaledJacobian)) +
                               ") slid on their surface");
+        r.tethered = improver.tethered();
+        if (r.tethered)
+            r.notes.push_back("optimization: " + std::to_string(r.tethered) +
+                              " boundary vertices of elements under scaled Jacobian " +
+                              std::to_string(options.targetScaledJacobian) + " (at weak features, or under " +
+                              std::to_string(options.featureFloor) + ") left their surface by up to " +
+                              std::to_string(options.surfaceTether) + " of the local size");
     }
 
     QualityReport after = measureQuality(mesh, Convention::Verdict);
@@ -288,11 +295,15 @@ void smoothQuadMesh(QuadMesh& mesh, const SurfaceProjector& project, const Smoot
     classifyVertices(n, mesh.quads, mesh.tags, mesh.points, mesh.pointData,
                      bool(project) && options.moveBoundary, /*interiorFree=*/false, kind, tag, feature, weak);
     QuadModel model{&mesh.quads, {}, incidentElements(mesh.quads, n)};
+    // The tether answers a bound of hex corners on a bent fan of boundary quads; a quad
+    // surface has no such corners, and its vertices stay on the surface.
+    SmoothOptions quadOptions = options;
+    quadOptions.surfaceTether = 0;
     model.reference.reserve(mesh.quads.size());
     for (const Quad& q : mesh.quads)
         model.reference.push_back((mesh.points[q[2]] - mesh.points[q[0]]).cross(mesh.points[q[3]] - mesh.points[q[1]]));
-    runSmoothing(mesh, model, std::move(kind), std::move(tag), std::move(feature), std::move(weak), project, options,
-                 r);
+    runSmoothing(mesh, model, std::move(kind), std::move(tag), std::move(feature), std::move(weak), project,
+                 quadOptions, r);
 }
 
 } // namespace vdbmesh

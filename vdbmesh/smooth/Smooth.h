@@ -24,7 +24,10 @@
 /// the input points are restored and a note starting with "WARNING" says so, as does a note
 /// on elements left inverted. Feature vertices of elements still
 /// under SmoothOptions::featureFloor afterwards slide on their surface for more worst-first
-/// passes (quality before creases on noisy scans; a CAD part meeting the floor keeps them). Vertices are processed in colour
+/// passes (quality before creases on noisy scans; a CAD part meeting the floor keeps them).
+/// Last, where a fan of boundary quads is too bent or folded for a good hex corner on it (a thin
+/// tip, a noisy fold), its vertices may leave the surface within SmoothOptions::surfaceTether
+/// and come back as far as the quality allows. Vertices are processed in colour
 /// classes (greedy colouring in vertex order; no two vertices of one colour share an element),
 /// each class in parallel, so results do not depend on the thread count.
 ///
@@ -125,6 +128,18 @@ struct SmoothOptions {
     /// strongly curved part such as an ear tip, not a crease between faces) give way already
     /// under targetScaledJacobian.
     double featureFloor = 0.3;
+    /// Where the boundary surface itself bounds the quality (a weak feature: a tip thinner than
+    /// a few cells, a noisy fold of a scan, whose fan of boundary quads is too bent for any
+    /// hex corner on it to be good), the surface gives way last: the boundary vertices of
+    /// elements still under targetScaledJacobian that contain a weak feature vertex may leave
+    /// their surface by up to this fraction of their local size (mean edge length) for more
+    /// worst-first passes, and are then pulled back toward it as far as no element drops under
+    /// targetScaledJacobian (or its quality then, if lower) or gets a condition number over
+    /// targetCondition (or its own); up to 3 rounds while the mesh's worst rises. Under
+    /// featureFloor, all boundary vertices of an element take part, sharp features too (a CAD
+    /// part meeting the floor keeps its creases and corners on the surface). Hex meshes only
+    /// (smoothQuadMesh keeps its vertices on the surface). 0: no vertex leaves its surface.
+    double surfaceTether = 1.0;
 };
 
 struct SmoothReport {
@@ -134,6 +149,7 @@ struct SmoothReport {
     int untanglePasses = 0;    ///< untangling passes run
     int passes = 0;            ///< optimization passes run
     size_t moves = 0;          ///< vertex moves longer than activeMove (all passes)
+    size_t tethered = 0;       ///< boundary vertices let off their surface (surfaceTether)
     std::vector<std::string> notes;
 };
 
