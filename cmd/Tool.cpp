@@ -11,8 +11,6 @@
 #include "Actions.h"
 
 #include "vdbmesh/contour/DualContour.h"
-#include "vdbmesh/contour/StartingLevel.h"
-#include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/core/MemoryBudget.h"
 #include "vdbmesh/inputs/ReadVolume.h"
@@ -439,16 +437,9 @@ void Tool::pushMesh(const ParsedAction& a, const ContourOptions& options, bool h
         ContourReport report;
         const double iso = options.iso ? *options.iso : requireIso(*source.volume);
         checkIsoInRange(*source.volume, iso, options.iso ? "-" + a.name() + ": iso=" : "iso=");
-        if (hex && options.autoLevel) {
-            // The hex mesh's size depends on the level: choose it first (as contourHexes would)
-            // so the budget is checked against the mesh this run builds.
-            StageClock clock(&report.times);
-            const LevelChoice choice = selectStartingLevel(*source.volume, options, true, options.maxLevel);
-            clock.mark("starting level");
-            report.notes.push_back(choice.why);
-            item.options.autoLevel = false;
-            item.options.level = choice.level;
-        }
+        // The hex mesh's size depends on the level: choose it first so the budget is checked
+        // against the mesh this run builds.
+        if (hex) item.options = resolveLevel(*source.volume, options, true, &report);
         const ContourOptions& chosen = item.options;
         const bool adapt = criteria.kind != RefineCriteria::Kind::None;
         AdaptReport ar;

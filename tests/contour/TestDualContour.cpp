@@ -204,12 +204,7 @@ Volume voxelVolume(const std::vector<openvdb::Coord>& inside)
     auto grid = openvdb::FloatGrid::create(1.0f);
     auto acc = grid->getAccessor();
     for (const auto& c : inside) acc.setValue(c, -1.0f);
-    // Give the neighbours explicit values so the field is defined around them.
-    Volume v;
-    v.grid = grid;
-    v.iso = 0.0;
-    v.source = "voxels";
-    return v;
+    return Volume{grid, 0.0, Inside::Below, "voxels"};
 }
 } // namespace
 
@@ -256,10 +251,7 @@ TEST(DualContour, AnisotropicSpacingIsMeshedInWorldSpace)
                 if (std::abs(d) < band) acc.setValue(openvdb::Coord(i, j, k), float(d));
             }
     openvdb::tools::signedFloodFill(grid->tree());
-    Volume v;
-    v.grid = grid;
-    v.iso = 0.0;
-    v.source = "anisotropic sphere";
+    const Volume v{grid, 0.0, Inside::Below, "anisotropic sphere"};
     const HexMesh mesh = contourHexes(v, ContourOptions{});
     expectValidHexMesh(mesh);
     expectClosedManifold(mesh.boundary, 2);

@@ -85,10 +85,7 @@ TEST(StartingLevel, SmallCavityIsKept)
     auto solid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(40.0f, openvdb::Vec3f(0), 1.0f, 3.0f);
     auto cavity = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(4.0f, openvdb::Vec3f(10, 0, 0), 1.0f, 3.0f);
     openvdb::tools::csgDifference(*solid, *cavity);
-    Volume v;
-    v.grid = solid;
-    v.iso = 0.0;
-    v.source = "sphere-with-cavity";
+    const Volume v{solid, 0.0, Inside::Below, "sphere-with-cavity"};
     ContourReport report;
     const HexMesh mesh = contourHexes(v, autoLevel(), &report);
     EXPECT_EQ(boundaryEuler(mesh.boundary), (std::vector<long>{2, 2}));

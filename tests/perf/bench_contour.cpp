@@ -70,10 +70,7 @@ int main(int argc, char** argv)
         // A level-set sphere made by OpenVDB itself, voxel size 1.
         openvdb::FloatGrid::Ptr grid =
             openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
-        Volume volume;
-        volume.grid = grid;
-        volume.iso = 0.0;
-        volume.source = "sphere";
+        const Volume volume{grid, 0.0, Inside::Below, "sphere"};
         std::printf("\nsphere radius %.0f voxels, %llu active voxels, %d hardware threads\n", radius,
                     (unsigned long long)grid->activeVoxelCount(), all);
         std::printf("%-28s %3s %12s %10s %14s %8s\n", "stage", "thr", "elements", "seconds",

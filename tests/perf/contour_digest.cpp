@@ -139,11 +139,7 @@ Volume noise()
                 state = state * 1664525u + 1013904223u;
                 acc.setValue(openvdb::Coord(x, y, z), float(state >> 8) / float(1 << 24) * 2.0f - 0.7f);
             }
-    Volume v;
-    v.grid = grid;
-    v.iso = 0.0;
-    v.source = "noise";
-    return v;
+    return Volume{grid, 0.0, Inside::Below, "noise"};
 }
 
 } // namespace
@@ -151,10 +147,8 @@ Volume noise()
 int main()
 {
     openvdb::initialize();
-    Volume sphere;
-    sphere.grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(60.0f, openvdb::Vec3f(0.3f), 1.0f, 3.0f);
-    sphere.iso = 0.0;
-    sphere.source = "sphere";
+    const auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(60.0f, openvdb::Vec3f(0.3f), 1.0f, 3.0f);
+    const Volume sphere{ball, 0.0, Inside::Below, "sphere"};
     ContourOptions o;
     for (int level = 0; level <= 2; ++level) {
         o.level = level;

@@ -34,10 +34,8 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "usage: profile_contour quad|hex [level] [radius] [repeats] [threads]\n");
         return 2;
     }
-    Volume volume;
-    volume.grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
-    volume.iso = 0.0;
-    volume.source = "sphere";
+    const auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
+    const Volume volume{ball, 0.0, Inside::Below, "sphere"};
     size_t elements = 0;
     ContourReport report;
     double ours = 0, reference = 0; // summed, interleaved: a busy machine slows both alike

@@ -81,10 +81,7 @@ TEST(Adapt, FeatureRefinementReachesTheUniformErrorWithFarFewerElements)
     auto big = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(R, openvdb::Vec3f(0), 1.0f, 3.0f);
     auto bump = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(r, openvdb::Vec3f(R + 1, 0, 0), 1.0f, 3.0f);
     openvdb::tools::csgUnion(*big, *bump);
-    Volume v;
-    v.grid = big;
-    v.iso = 0.0;
-    v.source = "sphere-with-bump";
+    const Volume v{big, 0.0, Inside::Below, "sphere-with-bump"};
     const auto acc = v.grid->getConstAccessor();
     auto levelSet = [&](const Vec3& x) {
         return std::abs(double(openvdb::tools::BoxSampler::sample(acc, v.grid->transform().worldToIndex(x))));

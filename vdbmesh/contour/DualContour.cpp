@@ -47,14 +47,8 @@ Contour runContour(const Volume& volume, const ContourOptions& options, bool hex
                 ContourReport& report)
 {
     Contour c;
+    const ContourOptions chosen = resolveLevel(volume, options, hexMesh, &report);
     StageClock clock(&report.times);
-    ContourOptions chosen = options;
-    if (options.autoLevel) {
-        const LevelChoice choice = selectStartingLevel(volume, options, hexMesh, options.maxLevel);
-        chosen.level = choice.level;
-        report.notes.push_back(choice.why);
-        clock.mark("starting level");
-    }
     c.domain = makeDomain(volume, chosen, hexMesh);
     c.points = materialPoints(c.domain, hexMesh ? Voxelize::All : Voxelize::Boundary);
     report.level = chosen.level;
@@ -96,6 +90,20 @@ std::vector<DataArray> vertexArrays(const CellVertices& cells)
 }
 
 } // namespace
+
+ContourOptions resolveLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
+                            ContourReport* report)
+{
+    ContourOptions chosen = options;
+    if (!options.autoLevel) return chosen;
+    StageClock clock(report ? &report->times : nullptr);
+    const LevelChoice choice = selectStartingLevel(volume, options, hexMesh, options.maxLevel);
+    chosen.level = choice.level;
+    chosen.autoLevel = false;
+    if (report) report->notes.push_back(choice.why);
+    clock.mark("starting level");
+    return chosen;
+}
 
 QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, ContourReport* report)
 {

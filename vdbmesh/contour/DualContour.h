@@ -49,6 +49,13 @@ struct ContourReport {
     StageTimes times;                   ///< wall-clock seconds per contouring stage
 };
 
+/// @a options with level=auto resolved: the level selectStartingLevel() chooses for this mesh
+/// kind (its reason added to report->notes, its time as the "starting level" stage, and
+/// autoLevel off); any other options come back as they are. contourQuads / contourHexes call
+/// it; a caller that needs the level first (to size the mesh) calls it and passes the result.
+ContourOptions resolveLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
+                            ContourReport* report = nullptr);
+
 /// Both meshes carry two point arrays: "surface" (the tag of the surface a boundary vertex lies
 /// on, -1 for interior vertices) and "feature_rank" (the QEF rank of a boundary vertex: 1 on a
 /// smooth patch, 2 on a sharp edge, 3 at a corner; 0 inside).

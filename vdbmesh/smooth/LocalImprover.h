@@ -371,16 +371,12 @@ private:
                 for (const Index* f = mIncident.begin(v); f != mIncident.end(v); ++f)
                     for (Index u : elements[*f]) active[u] = 1;
         }
-        int passes = 0;
-        if (count) {
-            passes = optimizePhase(Mode::Worst, budget, active, moves);
-            mKind = mStrict;
-            mTether.clear();
-            // Back toward the surface as far as no element drops under the target (or under
-            // its quality now, if that is lower): the tether's gains stay.
-            settleOnSurface(&mOptions.targetScaledJacobian);
-        }
+        const int passes = count ? optimizePhase(Mode::Worst, budget, active, moves) : 0;
+        mKind = mStrict;
         mTether.clear();
+        // Back toward the surface as far as no element drops under the target (or under its
+        // quality now, if that is lower): the tether's gains stay.
+        if (count) settleOnSurface(&mOptions.targetScaledJacobian);
         return passes;
     }
 
