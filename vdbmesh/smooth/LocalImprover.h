@@ -115,6 +115,9 @@ std::vector<std::vector<Index>> colourVertices(const std::vector<Element>& eleme
 /// The engine. @a Model provides
 /// - `const std::vector<Element>& elements() const`
 /// - `void score(size_t e, const PointAt& at, const ScoreParams&, LocalEval&) const`
+/// - `void scorePart(size_t e, int corner, bool moving, const PointAt& at, const ScoreParams&,
+///   LocalEval&, bool& inverted) const`: the points of element e that move with its local
+///   @a corner (moving) or the others, without counting the element (inverted is or-ed)
 /// - `bool surfaceNormal(size_t v, const std::vector<Vec3>& points, Vec3& n) const`
 template <typename Model>
 class Improver {
@@ -385,13 +388,17 @@ private:
     int optimizePhase(Mode mode, int budget, std::vector<char>& active, size_t& moves)
     {
         int passes = 0;
+        double firstGain = 0;
         for (int pass = 0; pass < budget; ++pass) {
             std::vector<char> moved;
             if (mode == Mode::Shape) updateBounds();
-            const size_t count = runPass(mode, &active, &moved);
+            double gain = 0;
+            const size_t count = runPass(mode, &active, &moved, &gain);
             moves += count;
             ++passes;
             if (count == 0) break;
+            if (pass == 0) firstGain = gain;
+            else if (mode == Mode::Worst && !(gain > kWorstStop * firstGain)) break;
             std::fill(active.begin(), active.end(), 0);
             for (size_t v = 0; v < moved.size(); ++v) {
                 if (!moved[v]) continue;
@@ -448,11 +455,19 @@ private:
         for (auto& l : lists) mEdges.items.insert(mEdges.items.end(), l.begin(), l.end());
     }
 
+    /// A worst-first phase stops once a pass lowers its energy by less than this part of what the
+    /// first pass took: that energy is dominated by the few worst corners, which settle within a
+    /// few passes, while the passes would go on moving the others a little. (Shaping has no such
+    /// stop: its late passes, of small gains, still open the worst corners.)
+    static constexpr double kWorstStop = 1e-3;
+
     /// One pass over the colour classes; each class in parallel. Returns the moves longer than
-    /// activeMove (smaller ones are kept but do not count).
-    size_t runPass(Mode mode, const std::vector<char>* active, std::vector<char>* movedOut = nullptr)
+    /// activeMove (smaller ones are kept but do not count); @a gain gets the energy decrease.
+    size_t runPass(Mode mode, const std::vector<char>* active, std::vector<char>* movedOut = nullptr,
+                   double* gain = nullptr)
     {
         std::vector<char> moved(mPoints.size(), 0);
+        mGain.assign(mPoints.size(), 0.0);
         for (const std::vector<Index>& cls : mClasses) {
             tbb::parallel_for(tbb::blocked_range<size_t>(0, cls.size(), 16), [&](const tbb::blocked_range<size_t>& r) {
                 for (size_t i = r.begin(); i != r.end(); ++i) {
@@ -464,6 +479,11 @@ private:
         }
         size_t count = 0;
         for (char m : moved) count += m;
+        if (gain) {
+            // Summed in vertex order: the same figure, and the same stop, for any thread count.
+            *gain = 0;
+            for (double g : mGain) *gain += g;
+        }
         if (movedOut) movedOut->swap(moved);
         return count;
     }
@@ -474,6 +494,48 @@ private:
         double sum = 0;
         for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) sum += (mPoints[*u] - mPoints[v]).length();
         return mEdges.count(v) ? sum / double(mEdges.count(v)) : 0.0;
+    }
+
+    /// The elements around one vertex, with the part of their quality that does not move with it
+    /// (a hex's four corners away from the vertex), scored once per vertex visit: a trial
+    /// position then scores only the points that move.
+    struct Neighbourhood {
+        struct Item {
+            Index element;
+            int corner;          ///< the vertex's place in the element
+            bool fixedInverted;  ///< the element is inverted at a point that does not move
+        };
+        LocalEval fixed;
+        std::vector<Item> items;
+    };
+
+    void gather(Index v, const ScoreParams& params, Neighbourhood& hood) const
+    {
+        hood.fixed = LocalEval{};
+        hood.items.clear();
+        auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
+        const auto& elements = mModel.elements();
+        for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e) {
+            const auto& element = elements[*e];
+            int corner = 0;
+            while (element[corner] != v) ++corner;
+            bool inverted = false;
+            mModel.scorePart(*e, corner, false, at, params, hood.fixed, inverted);
+            hood.items.push_back({*e, corner, inverted});
+        }
+    }
+
+    /// evalAt for the vertex of @a hood, its other vertices where they are.
+    LocalEval evalAt(const Neighbourhood& hood, Index v, const Vec3& y, const ScoreParams& params) const
+    {
+        auto at = [&](Index u) -> const Vec3& { return u == v ? y : mPoints[u]; };
+        LocalEval ev = hood.fixed;
+        for (const auto& item : hood.items) {
+            bool inverted = item.fixedInverted;
+            mModel.scorePart(item.element, item.corner, true, at, params, ev, inverted);
+            ev.inverted += inverted;
+        }
+        return ev;
     }
 
     LocalEval evalAt(Index v, const Vec3& y, const ScoreParams& params) const
@@ -565,7 +627,8 @@ private:
     /// (by at least kPatternGain) is kept. The worst corner's quality is not smooth where two
     /// corners tie or an edge has collapsed (a buffer twin on its original, whose corners
     /// depend on the direction to it only), and there a gradient points nowhere useful.
-    bool patternSearch(Index v, double h, const ScoreParams& params, Vec3& x, LocalEval& state)
+    bool patternSearch(const Neighbourhood& hood, Index v, double h, const ScoreParams& params, Vec3& x,
+                       LocalEval& state)
     {
         Vec3 best = x;
         LocalEval bestEval = state;
@@ -576,7 +639,7 @@ private:
                 const double len = d.length();
                 if (!(len > 1e-12)) return;
                 const Vec3 y = constrain(v, x + d * (step * h / len));
-                const LocalEval s = evalAt(v, y, params);
+                const LocalEval s = evalAt(hood, v, y, params);
                 if (s.inverted > state.inverted || s.maxCondition > ceiling) return;
                 if (s.minScaled > bestEval.minScaled) {
                     best = y;
@@ -603,7 +666,8 @@ private:
 
     /// Up to innerSteps line-searched descent steps of vertex @a v from @a x (energy and quality
     /// @a state), each kept only when better(); returns whether any was kept.
-    bool descend(Index v, Mode mode, const ScoreParams& params, double h, double delta, Vec3& x, LocalEval& state)
+    bool descend(const Neighbourhood& hood, Index v, Mode mode, const ScoreParams& params, double h, double delta,
+                 Vec3& x, LocalEval& state)
     {
         bool moved = false;
         for (int step = 0; step < mOptions.innerSteps; ++step) {
@@ -613,7 +677,7 @@ private:
             for (int a = 0; a < 3; ++a) {
                 Vec3 hi = x;
                 hi[a] += delta;
-                g[a] = (evalAt(v, hi, params).energy - state.energy) / delta;
+                g[a] = (evalAt(hood, v, hi, params).energy - state.energy) / delta;
             }
             Vec3 d = -g;
             if (!constrainDirection(v, d)) break;
@@ -624,7 +688,7 @@ private:
             double t = mStep[v];
             for (int k = 0; k < 8; ++k, t *= 0.5) {
                 const Vec3 y = constrain(v, x + d * (t * h));
-                const LocalEval s = evalAt(v, y, params);
+                const LocalEval s = evalAt(hood, v, y, params);
                 if (better(mode, s, state)) {
                     x = y;
                     state = s;
@@ -653,9 +717,12 @@ private:
         params.sharpness = untangling ? 10.0 : mOptions.sharpness;
         params.conditionScale = mOptions.targetScaledJacobian * mOptions.targetCondition;
         params.size = h;
+        thread_local Neighbourhood hood;
+        gather(v, params, hood);
 
         Vec3 x = mPoints[v];
-        LocalEval state = evalAt(v, x, params);
+        LocalEval state = evalAt(hood, v, x, params);
+        const double startEnergy = state.energy;
         if (!untangling && state.inverted == 0 && state.minScaled > mOptions.skipAbove &&
             state.maxCondition < mOptions.skipCondition)
             return false;
@@ -668,7 +735,7 @@ private:
             Vec3 d = mean - x;
             if (constrainDirection(v, d)) {
                 const Vec3 y = constrain(v, x + d);
-                const LocalEval s = evalAt(v, y, params);
+                const LocalEval s = evalAt(hood, v, y, params);
                 if (better(mode, s, state)) {
                     x = y;
                     state = s;
@@ -683,14 +750,15 @@ private:
         for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u)
             shortest = std::min(shortest, (mPoints[*u] - x).length());
         const double delta = std::max(1e-4 * std::min(h, 10.0 * shortest), 1e-9 * h);
-        moved = descend(v, mode, params, h, delta, x, state) || moved;
+        moved = descend(hood, v, mode, params, h, delta, x, state) || moved;
         if (!moved && mode == Mode::Worst && state.minScaled < mOptions.featureFloor)
-            moved = patternSearch(v, h, params, x, state);
+            moved = patternSearch(hood, v, h, params, x, state);
         if (!moved) return false;
         // Only a move of some size wakes the neighbours for the next pass; while untangling any
         // kept move counts (a sliver's repair is a move on the scale of its thickness).
         const double distance = (x - mPoints[v]).length();
         mPoints[v] = x;
+        mGain[v] = startEnergy - state.energy;
         return untangling || distance > mOptions.activeMove * h;
     }
 
@@ -715,6 +783,7 @@ private:
     std::vector<std::vector<Index>> mClasses;
     double mFloorScaled = -1.0, mCeilingCondition = kMetricUndefined; ///< see updateBounds()
     std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
+    std::vector<double> mGain; ///< per vertex, in a pass: the energy its move took off
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)
     std::vector<double> mTether; ///< per vertex, in the tether phase: how far it may leave its surface
     size_t mTetheredCount = 0;    ///< vertices tethered in any round

@@ -88,19 +88,39 @@ struct HexModel {
     template <typename PointAt>
     void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
     {
+        bool inverted = false;
+        scorePoints(e, 0xFF, true, at, p, ev, inverted);
+        ev.inverted += inverted;
+    }
+
+    /// The Verdict points of hex @a e that move with its corner @a c (moving: the centre, c and
+    /// its three edge neighbours) or that do not (the four others); @a inverted is or-ed.
+    template <typename PointAt>
+    void scorePart(size_t e, int c, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
+                   bool& inverted) const
+    {
+        unsigned mask = 1u << c;
+        for (int k : kHexCornerNeighbours[c]) mask |= 1u << k;
+        scorePoints(e, moving ? mask : ~mask & 0xFFu, moving, at, p, ev, inverted);
+    }
+
+    template <typename PointAt>
+    void scorePoints(size_t e, unsigned corners, bool centre, const PointAt& at, const ScoreParams& p,
+                     LocalEval& ev, bool& inverted) const
+    {
         const Hex& h = (*hexes)[e];
         Vec3 x[8];
         for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
-        bool inverted = false;
-        scoreHexPoint((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
-                      (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
-                      (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p, ev,
-                      inverted);
+        if (centre)
+            scoreHexPoint((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
+                          (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
+                          (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p, ev,
+                          inverted);
         for (int i = 0; i < 8; ++i) {
+            if (!(corners >> i & 1u)) continue;
             const auto& n = kHexCornerNeighbours[i];
             scoreHexPoint(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, ev, inverted);
         }
-        ev.inverted += inverted;
     }
 
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
@@ -158,6 +178,21 @@ struct QuadModel {
         }
         if (inverted) ev.minScaled = std::min(ev.minScaled, -1.0);
         ev.inverted += inverted;
+    }
+
+    /// Every corner of a quad moves with each of its vertices (through the centre normal).
+    template <typename PointAt>
+    void scorePart(size_t e, int, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
+                   bool& inverted) const
+    {
+        if (!moving) return;
+        LocalEval part;
+        score(e, at, p, part);
+        ev.minScaled = std::min(ev.minScaled, part.minScaled);
+        ev.minJacobian = std::min(ev.minJacobian, part.minJacobian);
+        ev.maxCondition = std::max(ev.maxCondition, part.maxCondition);
+        ev.energy += part.energy;
+        inverted = inverted || part.inverted > 0;
     }
 
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const

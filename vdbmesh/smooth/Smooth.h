@@ -118,8 +118,9 @@ struct SmoothOptions {
     double skipAbove = 0.98;
     double skipCondition = 1.05;
     /// A move shorter than this fraction of the local size is kept but does not count: it
-    /// neither keeps a phase going nor wakes the neighbours for the next pass.
-    double activeMove = 1e-3;
+    /// neither keeps a phase going nor wakes the neighbours for the next pass. (At 1e-3 nearly
+    /// every vertex of a contoured mesh stayed active for all 50 shape passes.)
+    double activeMove = 1e-2;
     bool moveBoundary = true;  ///< let boundary vertices slide on their surface (else fixed)
     /// Features give way below this: after the optimization, the sharp-edge and corner vertices
     /// of elements whose scaled Jacobian is still under it slide on their surface for further
