@@ -299,7 +299,8 @@ public:
     /// Last, every boundary vertex more than 1% of the local size off its surface (a feature the
     /// contouring could not project, a vertex the untangler let go) moves onto it, or as far
     /// toward it as keeps its elements valid and above the mesh's worst scaled Jacobian
-    /// (halving the move up to 10 times), in vertex order. Returns the vertices moved.
+    /// (halving the move up to 10 times), in vertex order; where it cannot go the whole way alone,
+    /// its interior neighbourhood moves with it (settleWithFollowers). Returns the vertices moved.
     /// @param floor  if given, a bound above the mesh's worst scaled Jacobian: no element drops
     ///               under it, and none grows a condition number over the target or its own
     size_t settleOnSurface(const double* floor = nullptr)
@@ -316,22 +317,87 @@ public:
             params.size = localSize(Index(v));
             if (!((target - x).length() > 0.01 * params.size)) continue;
             const LocalEval now = evalAt(Index(v), x, params);
-            double t = 1.0;
+            auto kept = [&](const LocalEval& s, const LocalEval& before) {
+                const bool shapeKept =
+                    !floor || s.maxCondition <= std::max(before.maxCondition, mOptions.targetCondition);
+                return s.inverted <= before.inverted && s.minScaled >= std::min(before.minScaled, mFloorScaled) &&
+                       shapeKept;
+            };
+            double t = 1.0, reached = 0.0;
             for (int k = 0; k <= 10; ++k, t *= 0.5) {
                 const Vec3 y = x + (target - x) * t;
-                const LocalEval s = evalAt(Index(v), y, params);
-                const bool shapeKept = !floor || s.maxCondition <= std::max(now.maxCondition, mOptions.targetCondition);
-                if (s.inverted <= now.inverted && s.minScaled >= std::min(now.minScaled, mFloorScaled) && shapeKept) {
+                if (kept(evalAt(Index(v), y, params), now)) {
                     mPoints[v] = y;
-                    ++count;
+                    reached = t;
                     break;
                 }
             }
+            // Where the vertex alone cannot reach its surface, far from it (its inner twin and the
+            // interior behind it bulge out with it, as at a coarse level's cell corners), it
+            // moves with that neighbourhood. Not after the tether: there, the surface gave way.
+            if (reached < 1.0 && !floor && (target - x).length() > kFollowDistance * params.size)
+                settleWithFollowers(Index(v), x, target - x, reached, params, kept);
+            count += reached > 0;
         }
         return count;
     }
 
 private:
+    /// Boundary vertex @a v moves by a fraction t of @a offset from @a x, its interior edge
+    /// neighbours (in a buffered mesh: its twin) by the same, and their interior edge
+    /// neighbours by half (kFollowerRings), for the largest t = 1, 1/2, ... 1/1024 above @a reached that @a kept
+    /// accepts for all their elements. Returns whether one was taken (@a reached is then t).
+    template <typename Kept>
+    bool settleWithFollowers(Index v, const Vec3& x, const Vec3& offset, double& reached, const ScoreParams& params,
+                             const Kept& kept)
+    {
+        std::vector<std::pair<Index, double>> group{{v, 1.0}};
+        auto has = [&](Index u) {
+            return std::any_of(group.begin(), group.end(), [u](const auto& g) { return g.first == u; });
+        };
+        // Rings of interior vertices by edges: the first (the twin) with the whole move, the
+        // next with half of it.
+        size_t ringStart = 0;
+        double weight = 1.0;
+        for (int ring = 0; ring < kFollowerRings; ++ring) {
+            const size_t ringEnd = group.size();
+            for (size_t i = ringStart; i < ringEnd; ++i)
+                for (const Index* w = mEdges.begin(group[i].first); w != mEdges.end(group[i].first); ++w)
+                    if (mStrict[*w] == Kind::Free && !has(*w)) group.push_back({*w, weight});
+            if (group.size() == ringEnd) break;
+            ringStart = ringEnd;
+            weight *= 0.5;
+        }
+        if (group.size() == 1) return false;
+        std::vector<Index> elements;
+        for (const auto& g : group) elements.insert(elements.end(), mIncident.begin(g.first), mIncident.end(g.first));
+        std::sort(elements.begin(), elements.end());
+        elements.erase(std::unique(elements.begin(), elements.end()), elements.end());
+        std::vector<Vec3> start(group.size());
+        for (size_t i = 0; i < group.size(); ++i) start[i] = group[i].first == v ? x : mPoints[group[i].first];
+        std::vector<Vec3> trial = start;
+        auto evaluate = [&](const std::vector<Vec3>& at) {
+            auto point = [&](Index u) -> const Vec3& {
+                for (size_t i = 0; i < group.size(); ++i)
+                    if (group[i].first == u) return at[i];
+                return mPoints[u];
+            };
+            LocalEval ev;
+            for (Index e : elements) mModel.score(e, point, params, ev);
+            return ev;
+        };
+        const LocalEval before = evaluate(start);
+        double t = 1.0;
+        for (int k = 0; k <= 10 && t > reached; ++k, t *= 0.5) {
+            for (size_t i = 0; i < group.size(); ++i) trial[i] = start[i] + offset * (t * group[i].second);
+            if (!kept(evaluate(trial), before)) continue;
+            for (size_t i = 0; i < group.size(); ++i) mPoints[group[i].first] = trial[i];
+            reached = t;
+            return true;
+        }
+        return false;
+    }
+
     /// Whether @a v may leave its surface in the tether phase: a boundary vertex on one
     /// surface that is not a sharp feature between flat sides.
     bool mayLeaveSurface(Index v) const
@@ -769,6 +835,10 @@ private:
     /// Tether rounds at most, and the rise of the mesh's worst scaled Jacobian that earns another.
     static constexpr int kTetherRounds = 3;
     static constexpr double kTetherGain = 1e-3;
+    /// Rings of interior vertices that follow a boundary vertex settling onto its surface.
+    static constexpr int kFollowerRings = 2;
+    /// ... when the vertex is farther than this part of its local size from its surface.
+    static constexpr double kFollowDistance = 0.25;
 
     const Model& mModel;
     std::vector<Vec3>& mPoints;
