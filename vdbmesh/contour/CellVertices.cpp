@@ -9,8 +9,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 namespace vdbmesh {
 namespace contour {
@@ -83,7 +85,13 @@ struct CornerSamples {
         terms = int(s.domain().terms.size());
         const int x = c.x() - grid.origin().x(), y = c.y() - grid.origin().y(), z = c.z() - grid.origin().z();
         double v[8];
-        for (int i = 0; i < 8; ++i) v[i] = double(grid.value(x + (i & 1), y + ((i >> 1) & 1), z + ((i >> 2) & 1)));
+        if (const float* data = grid.centreData(); data && x < 7 && y < 7 && z < 7) {
+            // All eight corners in the centre leaf (most cells): offsets 64 dx + 8 dy + dz.
+            const float* d = data + ((x << 6) | (y << 3) | z);
+            for (int i = 0; i < 8; ++i) v[i] = double(d[((i & 1) << 6) | (((i >> 1) & 1) << 3) | ((i >> 2) & 1)]);
+        } else {
+            for (int i = 0; i < 8; ++i) v[i] = double(grid.value(x + (i & 1), y + ((i >> 1) & 1), z + ((i >> 2) & 1)));
+        }
         for (int j = 0; j < terms; ++j) {
             const Term& t = s.domain().terms[j];
             for (int i = 0; i < 8; ++i)
@@ -119,6 +127,35 @@ struct CornerSamples {
     }
 };
 
+/// The sign-change edges of a cell for each corner byte (bit i: corner i is material), in the
+/// order the QEF sums them (axis by axis, then by corner): a cell visits only its crossings,
+/// without a hard-to-predict test per edge.
+struct CrossingEdges {
+    unsigned char count[256];
+    unsigned char from[256][12]; ///< the material corner
+    unsigned char to[256][12];
+
+    CrossingEdges()
+    {
+        for (unsigned corners = 0; corners < 256; ++corners) {
+            int n = 0;
+            for (int axis = 0; axis < 3; ++axis)
+                for (int i = 0; i < 8; ++i) {
+                    if (i & (1 << axis)) continue;
+                    const int j = i | (1 << axis);
+                    const bool mi = (corners >> i) & 1u, mj = (corners >> j) & 1u;
+                    if (mi == mj) continue;
+                    from[corners][n] = static_cast<unsigned char>(mi ? i : j);
+                    to[corners][n] = static_cast<unsigned char>(mi ? j : i);
+                    ++n;
+                }
+            count[corners] = static_cast<unsigned char>(n);
+        }
+    }
+};
+
+const CrossingEdges kCrossingEdges;
+
 /// Numbers the kept cells (leaf order) and places their vertices.
 struct PlaceVertices {
     const Domain* domain;
@@ -143,9 +180,12 @@ struct PlaceVertices {
                 const bool boundary = corners != 0xFF;
                 it.setValue(openvdb::Index32(v));
                 const Vec3 centre = domain->indexToWorld((c.asVec3d() + Vec3(0.5)) * double(s));
-                out->cell[v] = c;
+                out->cell[v] = CellCoord{c.x(), c.y(), c.z()};
                 out->boundary[v] = boundary;
                 out->positions[v] = centre;
+                out->tag[v] = -1;
+                out->rank[v] = 0;
+                if (!out->projection.empty()) out->projection[v] = CellVertices::kProjectLater;
                 if (boundary) placeBoundaryVertex(sampler, grid, corners, c, v, centre);
             }
         }
@@ -156,8 +196,6 @@ struct PlaceVertices {
                              unsigned corners, const Coord& c, size_t v, const Vec3& centre) const
     {
         const int s = domain->stride;
-        bool material[8];
-        for (int i = 0; i < 8; ++i) material[i] = (corners >> i) & 1u;
         // At stride 1 the cell's eight corner samples give every crossing and normal; where the
         // map is conformal, the QEF is set up and solved in the cell's own index space.
         CornerSamples samples;
@@ -166,35 +204,31 @@ struct PlaceVertices {
         const bool cellSpace = cached && domain->conformal;
         Qef qef;
         int crossings[4] = {0, 0, 0, 0};
-        for (int axis = 0; axis < 3; ++axis) {
-            for (int i = 0; i < 8; ++i) {
-                if (i & (1 << axis)) continue;
-                const int j = i | (1 << axis);
-                if (material[i] == material[j]) continue;
-                const int from = material[i] ? i : j, to = material[i] ? j : i;
-                Vec3 crossing, normal;
-                int term;
-                if (cached) {
-                    term = samples.crossing(from, to, c, cellSpace, crossing, normal);
-                } else {
-                    const Coord a = fine(corner(c, from), s), b = fine(corner(c, to), s);
-                    term = std::max(0, sampler.violated(b));
-                    crossing = edgeCrossing(sampler, term, a, b, s);
-                    normal = sampler.worldGradientNear(term, crossing);
-                }
-                // As normal.length() > 1e-12 then normal.normalize(), with one square root.
-                double length = normal.length();
-                if (!(length > 1e-12)) {
-                    normal = cellSpace ? corner(Coord(0), to).asVec3d() - corner(Coord(0), from).asVec3d()
-                                       : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
-                                             domain->indexToWorld(fine(corner(c, from), s).asVec3d());
-                    length = normal.length();
-                }
-                if (!openvdb::math::isApproxEqual(length, 0.0, 1.0e-7)) normal *= 1.0 / length;
-                // Solved around the cell centre for well-conditioned sums.
-                qef.add(cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal);
-                ++crossings[std::min(term, 3)];
+        const CrossingEdges& edges = kCrossingEdges;
+        for (int e = 0, count = edges.count[corners]; e < count; ++e) {
+            const int from = edges.from[corners][e], to = edges.to[corners][e];
+            Vec3 crossing, normal;
+            int term;
+            if (cached) {
+                term = samples.crossing(from, to, c, cellSpace, crossing, normal);
+            } else {
+                const Coord a = fine(corner(c, from), s), b = fine(corner(c, to), s);
+                term = std::max(0, sampler.violated(b));
+                crossing = edgeCrossing(sampler, term, a, b, s);
+                normal = sampler.worldGradientNear(term, crossing);
             }
+            // As normal.length() > 1e-12 then normal.normalize(), with one square root.
+            double length = normal.length();
+            if (!(length > 1e-12)) {
+                normal = cellSpace ? corner(Coord(0), to).asVec3d() - corner(Coord(0), from).asVec3d()
+                                   : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
+                                         domain->indexToWorld(fine(corner(c, from), s).asVec3d());
+                length = normal.length();
+            }
+            if (!openvdb::math::isApproxEqual(length, 0.0, 1.0e-7)) normal *= 1.0 / length;
+            // Solved around the cell centre for well-conditioned sums.
+            qef.add(cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal);
+            ++crossings[std::min(term, 3)];
         }
         const QefSolution solution = qef.solve();
         // Keep the vertex inside its cell, else fall back to the mass point.
@@ -252,34 +286,63 @@ struct PlaceVertices {
     }
 };
 
+/// Bit d (d = dx | dy << 1 | dz << 2 in {0,1}^3) set when seed leaf mask @a mask has a point on
+/// all the low sides d names (x = 0 for dx, ...): its cells reach the cell leaf at O - 8 d.
+unsigned reachOf(const openvdb::util::NodeMask<3>& mask)
+{
+    // Word x of the mask holds points (x, y, z) as bit 8 y + z.
+    constexpr uint64_t kY0 = 0xFFull, kZ0 = 0x0101010101010101ull;
+    uint64_t any = 0, y0 = 0, z0 = 0;
+    for (openvdb::Index x = 0; x < 8; ++x) {
+        const uint64_t w = mask.getWord<uint64_t>(x);
+        any |= w;
+        y0 |= w & kY0;
+        z0 |= w & kZ0;
+    }
+    const uint64_t x0 = mask.getWord<uint64_t>(0);
+    return unsigned(any != 0) | unsigned(x0 != 0) << 1 | unsigned(y0 != 0) << 2 | unsigned((x0 & kY0) != 0) << 3 |
+           unsigned(z0 != 0) << 4 | unsigned((x0 & kZ0) != 0) << 5 | unsigned((y0 & 1) != 0) << 6 |
+           unsigned((x0 & 1) != 0) << 7;
+}
+
+openvdb::Coord lowerLeaf(const openvdb::Coord& origin, int d)
+{
+    return origin.offsetBy(-8 * (d & 1), -8 * ((d >> 1) & 1), -8 * ((d >> 2) & 1));
+}
+
 /// Empty leaves of a cell tree holding every cell with a corner in @a seeds (leaf voxels):
 /// cell c has corners c + {0,1}^3, so a seed leaf at O reaches the cell leaves at O - 8 * d,
-/// d in {0,1}^3, on the sides where it has seeds (its first x, y or z layer).
+/// d in {0,1}^3, on the sides where it has seeds (its first x, y or z layer). The leaves are
+/// made in parallel, each by the one seed leaf that reaches it with the smallest d, and only
+/// linked into the tree serially.
 openvdb::UInt32Tree::Ptr cellLeavesAround(const openvdb::MaskTree& seeds)
 {
+    using CellLeaf = openvdb::UInt32Tree::LeafNodeType;
     std::vector<const openvdb::MaskTree::LeafNodeType*> leaves;
     leaves.reserve(seeds.leafCount());
     for (auto it = seeds.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
-    std::vector<unsigned char> reach(leaves.size(), 0); // bit d: the leaf at O - 8 * d
+    std::vector<std::array<std::unique_ptr<CellLeaf>, 8>> made(leaves.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()), [&](const tbb::blocked_range<size_t>& r) {
+        openvdb::tree::ValueAccessor<const openvdb::MaskTree> acc(seeds);
         for (size_t n = r.begin(); n != r.end(); ++n) {
-            unsigned bits = 0;
-            for (auto it = leaves[n]->getValueMask().beginOn(); it; ++it) {
-                const openvdb::Index i = it.pos();
-                const unsigned side = unsigned((i >> 6) == 0) | unsigned(((i >> 3) & 7) == 0) << 1 |
-                                      unsigned((i & 7) == 0) << 2;
-                for (unsigned d = 0; d < 8; ++d)
-                    if ((d & side) == d) bits |= 1u << d;
+            const unsigned reach = reachOf(leaves[n]->getValueMask());
+            for (int d = 0; d < 8; ++d) {
+                if (!(reach >> d & 1u)) continue;
+                const Coord origin = lowerLeaf(leaves[n]->origin(), d);
+                bool owner = true; // no seed leaf reaches it with a smaller d
+                for (int e = 0; e < d && owner; ++e) {
+                    const auto* other = acc.probeConstLeaf(origin.offsetBy(8 * (e & 1), 8 * ((e >> 1) & 1), 8 * ((e >> 2) & 1)));
+                    owner = !(other && (reachOf(other->getValueMask()) >> e & 1u));
+                }
+                if (owner) made[n][size_t(d)] = std::make_unique<CellLeaf>(origin, kNone);
             }
-            reach[n] = static_cast<unsigned char>(bits);
         }
     });
     auto tree = std::make_shared<openvdb::UInt32Tree>(kNone);
     openvdb::tree::ValueAccessor<openvdb::UInt32Tree> acc(*tree);
-    for (size_t n = 0; n < leaves.size(); ++n)
-        for (int d = 0; d < 8; ++d)
-            if (reach[n] >> d & 1)
-                acc.touchLeaf(leaves[n]->origin().offsetBy(-8 * (d & 1), -8 * ((d >> 1) & 1), -8 * ((d >> 2) & 1)));
+    for (auto& slots : made)
+        for (auto& leaf : slots)
+            if (leaf) acc.addLeaf(leaf.release());
     return tree;
 }
 
@@ -328,10 +391,10 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
     out.stride = domain.stride;
     resizeLarge(out.cell, total);
     resizeLarge(out.boundary, total);
-    assignLarge(out.tag, total, static_cast<signed char>(-1));
-    assignLarge(out.rank, total, static_cast<signed char>(0));
+    resizeLarge(out.tag, total);
+    resizeLarge(out.rank, total);
     if (projectionCandidates && domain.stride == 1) {
-        assignLarge(out.projection, total, CellVertices::kProjectLater);
+        resizeLarge(out.projection, total);
         resizeLarge(out.projected, total);
     }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "vdbmesh/contour/Domain.h"
+#include "vdbmesh/contour/LargeArrays.h"
 
 #include <openvdb/openvdb.h>
 
@@ -12,22 +13,31 @@
 namespace vdbmesh {
 namespace contour {
 
+/// A cell's minimum corner (coarse), trivially constructible: see FilledArray.
+struct CellCoord {
+    int32_t x, y, z;
+    Vec3 asVec3d() const { return Vec3(double(x), double(y), double(z)); }
+};
+
+/// The per-vertex arrays other than the positions (which become the mesh's) are FilledArrays:
+/// buildCellVertices writes every entry of each in its parallel pass.
 struct CellVertices {
     openvdb::UInt32Tree::Ptr index;   ///< coarse cell (min corner) -> vertex index
     std::vector<Vec3> positions;      ///< world space
-    std::vector<openvdb::Coord> cell; ///< per vertex: its coarse cell
-    std::vector<char> boundary;       ///< per vertex: 1 for a boundary cell
-    std::vector<signed char> tag;     ///< per boundary vertex: the surface most of its edges cross
-    std::vector<signed char> rank;    ///< per boundary vertex: QEF rank (1 smooth, 2 edge, 3 corner)
+    FilledArray<CellCoord> cell;      ///< per vertex: its coarse cell
+    FilledArray<char> boundary;       ///< per vertex: 1 for a boundary cell
+    FilledArray<signed char> tag;     ///< per vertex: the surface most of its edges cross (-1 inside)
+    FilledArray<signed char> rank;    ///< per vertex: QEF rank (1 smooth, 2 edge, 3 corner; 0 inside)
     size_t boundaryCount = 0;
     int stride = 1;
     /// At stride 1, the projection onto the isosurface worked out while the cell's corner
     /// samples were at hand (projectOntoSurface's Newton steps on that cell's own trilinear
     /// interpolant), per vertex: kProjectLater (none: moved since, or a step left the cell),
     /// kProjectionRejected, kProjectedOff (accepted, not yet within tolerance) or
-    /// kProjectedOn; the point in @c projected. Empty when not asked for.
-    std::vector<signed char> projection;
-    std::vector<Vec3> projected;
+    /// kProjectedOn; the point in @c projected. Empty when not asked for. (projectOntoSurface
+    /// may reuse @c projected: afterwards it holds the positions from before the projection.)
+    FilledArray<signed char> projection;
+    FilledArray<Vec3> projected;      ///< set only where @c projection says so
     static constexpr signed char kProjectLater = 0, kProjectionRejected = 1, kProjectedOff = 2, kProjectedOn = 3;
 
     /// World-space centre of vertex @a v's cell: a position where every element is valid.

@@ -122,6 +122,8 @@ QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, Conto
         r.projectionKept = p.kept;
         clock.mark("projection");
     }
+    // Done with: its memory goes to the mesh arrays below instead of fresh pages.
+    releaseLarge(c.cells.projected);
 
     QuadMesh mesh;
     mesh.pointData = vertexArrays(c.cells);
@@ -152,6 +154,7 @@ HexMesh contourHexes(const Volume& volume, const ContourOptions& options, Contou
         r.projectionKept = p.kept;
         clock.mark("projection");
     }
+    releaseLarge(c.cells.projected); // as for quads
 
     HexMesh mesh;
     mesh.pointData = vertexArrays(c.cells);

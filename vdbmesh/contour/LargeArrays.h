@@ -7,6 +7,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #ifdef __linux__
@@ -15,6 +19,27 @@
 
 namespace vdbmesh {
 namespace contour {
+
+/// std::allocator, except that resize() default-initializes: trivially constructible elements
+/// are left unwritten, so a large array is first touched (page-faulted) by the parallel loop
+/// that fills it instead of by a serial zero-fill.
+template <typename T>
+struct DefaultInitAllocator : std::allocator<T> {
+    template <typename U> struct rebind { using other = DefaultInitAllocator<U>; };
+    DefaultInitAllocator() = default;
+    template <typename U> DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    template <typename U> void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value)
+    {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <typename U, typename... Args> void construct(U* p, Args&&... args)
+    {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+
+/// A large array whose elements every filling loop writes (resize() leaves them unset).
+template <typename T> using FilledArray = std::vector<T, DefaultInitAllocator<T>>;
 
 /// Advises huge pages for the whole 2 MB pages inside [p, p + bytes) (no effect elsewhere).
 inline void adviseHugePages(const void* p, size_t bytes)
@@ -54,6 +79,13 @@ void assignLarge(std::vector<T, A>& v, size_t n, const T& value)
 {
     reserveLarge(v, n);
     v.assign(n, value);
+}
+
+/// Frees the memory of @a v now (clear() keeps it).
+template <typename T, typename A>
+void releaseLarge(std::vector<T, A>& v)
+{
+    std::vector<T, A>().swap(v);
 }
 
 } // namespace contour

@@ -19,27 +19,53 @@ class LeafBlock {
 public:
     using LeafT = typename TreeT::LeafNodeType;
     using ValueT = typename TreeT::ValueType;
+    /// The internal nodes whose children are leaves.
+    using LowerNodeT = typename TreeT::RootNodeType::ChildNodeType::ChildNodeType;
     static_assert(LeafT::DIM == 8, "LeafBlock assumes 8^3 leaves");
     /// Mask leaves have no value buffer to point into.
     static constexpr bool kMask = std::is_same<ValueT, bool>::value;
 
-    /// Probes the neighbours of the leaf at (leaf-aligned) @a origin through @a acc.
+    /// Probes the neighbours of the leaf at (leaf-aligned) @a origin through @a acc. Those in
+    /// the same lowest internal node as the centre (all but the leaves on its faces) are read
+    /// from that node's table, one accessor probe for the node instead of one or three each.
     template <typename AccessorT>
     void read(AccessorT& acc, const openvdb::Coord& origin)
     {
         mOrigin = origin;
+        const LowerNodeT* node = acc.template probeConstNode<LowerNodeT>(origin);
+        const openvdb::Coord nodeOrigin = node ? node->origin() : openvdb::Coord();
         for (int s = 0; s < 27; ++s) {
             const openvdb::Coord o = origin.offsetBy(8 * (s / 9 - 1), 8 * ((s / 3) % 3 - 1), 8 * (s % 3 - 1));
-            mLeaf[s] = acc.probeConstLeaf(o);
-            if constexpr (!kMask) mData[s] = mLeaf[s] ? mLeaf[s]->buffer().data() : nullptr;
-            if (!mLeaf[s]) {
-                mTileOn[s] = acc.isValueOn(o);
-                mTile[s] = acc.getValue(o);
+            const bool inNode = node && ((o.x() & ~(LowerNodeT::DIM - 1)) == nodeOrigin.x()) &&
+                                ((o.y() & ~(LowerNodeT::DIM - 1)) == nodeOrigin.y()) &&
+                                ((o.z() & ~(LowerNodeT::DIM - 1)) == nodeOrigin.z());
+            if (inNode) {
+                const openvdb::Index n = LowerNodeT::coordToOffset(o);
+                mLeaf[s] = node->isChildMaskOn(n) ? node->getTable()[n].getChild() : nullptr;
+                if (!mLeaf[s]) {
+                    mTileOn[s] = node->isValueMaskOn(n);
+                    mTile[s] = node->getTable()[n].getValue();
+                }
+            } else {
+                mLeaf[s] = acc.probeConstLeaf(o);
+                if (!mLeaf[s]) {
+                    mTileOn[s] = acc.isValueOn(o);
+                    mTile[s] = acc.getValue(o);
+                }
             }
+            if constexpr (!kMask) mData[s] = mLeaf[s] ? mLeaf[s]->buffer().data() : nullptr;
         }
     }
 
     const openvdb::Coord& origin() const { return mOrigin; }
+
+    /// The value buffer of the centre leaf (null when it is a tile, and for mask trees): reads
+    /// that stay inside it index it directly, with no neighbour selection.
+    const ValueT* centreData() const
+    {
+        if constexpr (kMask) return nullptr;
+        else return mData[13];
+    }
 
     /// True when global point @a c lies within the block's reach.
     bool covers(const openvdb::Coord& c) const

@@ -10,7 +10,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -38,9 +40,47 @@ CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
 /// The coarse points of every leaf of @a tree, classified in place: the mask leaves that cover
 /// them are created first (serially, one per coarse leaf), then each fills its own voxels in
 /// parallel, so no thread writes another's leaf and nothing is collected in between.
+/// Material mask of a fine leaf's values @a data for grid terms only.
+openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* data)
+{
+    openvdb::util::NodeMask<3> material;
+    material.setOn();
+    for (const Term& t : domain.terms)
+        for (openvdb::Index w = 0; w < 8; ++w) {
+            // 64 points at a time, branch-free (the compiler vectorizes it).
+            const float* v = data + 64 * w;
+            uint64_t inside = 0;
+            for (int b = 0; b < 64; ++b) inside |= uint64_t(t.sign * (double(v[b]) - t.iso) < 0.0) << b;
+            material.getWord<uint64_t>(w) &= inside;
+        }
+    return material;
+}
+
+/// classifyLeafPoints at stride 1 with grid terms only: each grid leaf is the point leaf at
+/// the same origin, made and classified in parallel and only linked into the tree serially.
+void classifyFineLeaves(const Domain& domain, const FloatTree& tree, openvdb::MaskTree& points)
+{
+    using MaskLeaf = openvdb::MaskTree::LeafNodeType;
+    std::vector<const FloatTree::LeafNodeType*> fine;
+    fine.reserve(tree.leafCount());
+    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) fine.push_back(&*leaf);
+    std::vector<std::unique_ptr<MaskLeaf>> made(fine.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, fine.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t n = r.begin(); n != r.end(); ++n) {
+            made[n] = std::make_unique<MaskLeaf>(fine[n]->origin());
+            made[n]->setValueMask(materialOfLeaf(domain, fine[n]->buffer().data()));
+        }
+    });
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
+    for (auto& leaf : made) acc.addLeaf(leaf.release());
+}
+
 void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::MaskTree& points)
 {
     const int s = domain.stride;
+    bool gridOnly = true;
+    for (const Term& t : domain.terms) gridOnly &= t.kind == Term::Kind::Grid;
+    if (s == 1 && gridOnly) return classifyFineLeaves(domain, tree, points);
     {
         openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
         for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
@@ -53,27 +93,11 @@ void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::Ma
                         acc.touchLeaf(Coord(x, y, z));
         }
     }
-    bool gridOnly = true;
-    for (const Term& t : domain.terms) gridOnly &= t.kind == Term::Kind::Grid;
     openvdb::tree::LeafManager<openvdb::MaskTree> leaves(points);
     tbb::parallel_for(leaves.leafRange(), [&](const openvdb::tree::LeafManager<openvdb::MaskTree>::LeafRange& r) {
         DomainSampler sampler(domain);
         openvdb::FloatGrid::ConstAccessor acc = domain.grid->getConstAccessor();
         for (auto leaf = r.begin(); leaf; ++leaf) {
-            if (s == 1 && gridOnly) {
-                // The fine leaf is the coarse one: compare its buffer, term by term.
-                const FloatTree::LeafNodeType* fineLeaf = acc.probeConstLeaf(leaf->origin());
-                if (fineLeaf) {
-                    const float* data = fineLeaf->buffer().data();
-                    openvdb::util::NodeMask<3> material;
-                    material.setOn();
-                    for (const Term& t : domain.terms)
-                        for (openvdb::Index i = 0; i < openvdb::MaskTree::LeafNodeType::SIZE; ++i)
-                            if (!(t.sign * (double(data[i]) - t.iso) < 0.0)) material.setOff(i);
-                    leaf->setValueMask(material);
-                    continue;
-                }
-            }
             // Grid values straight from the leaf buffers (one probe per fine leaf visited).
             Coord cachedOrigin = Coord::max();
             const float* data = nullptr;
@@ -118,6 +142,34 @@ void collectBox(const Domain& domain, const CoordBBox& box, openvdb::MaskTree& p
         for (const Coord& c : slab) acc.setValueOn(c);
 }
 
+/// For a leaf-sized tile and its neighbour leaf in direction o (step (o % 3 - 1, o / 3 % 3 - 1,
+/// o / 9 - 1)): the neighbour's points within one of the tile, as a mask of that leaf.
+const std::array<openvdb::util::NodeMask<3>, 27>& borderLayers()
+{
+    static const std::array<openvdb::util::NodeMask<3>, 27> table = [] {
+        std::array<openvdb::util::NodeMask<3>, 27> t;
+        for (int o = 0; o < 27; ++o) {
+            const int step[3] = {o % 3 - 1, (o / 3) % 3 - 1, o / 9 - 1};
+            for (openvdb::Index i = 0; i < 512; ++i) {
+                const int local[3] = {int(i >> 6), int((i >> 3) & 7), int(i & 7)};
+                bool near = true;
+                for (int a = 0; a < 3; ++a) near &= step[a] == 0 || local[a] == (step[a] > 0 ? 0 : 7);
+                if (near) t[size_t(o)].setOn(i);
+            }
+        }
+        return t;
+    }();
+    return table;
+}
+
+/// Every point of @a part is on in @a mask.
+bool allOn(const openvdb::util::NodeMask<3>& mask, const openvdb::util::NodeMask<3>& part)
+{
+    for (openvdb::Index w = 0; w < 8; ++w)
+        if ((mask.getWord<uint64_t>(w) & part.getWord<uint64_t>(w)) != part.getWord<uint64_t>(w)) return false;
+    return true;
+}
+
 /// Makes explicit (leaf voxels) the tile points that touch a non-material point (26-neighbours),
 /// so that every point next to the boundary is a leaf voxel and surfaces are found by visiting
 /// leaves only. Costs the tiles' surface, not their volume; a tile's side that faces a material
@@ -125,6 +177,8 @@ void collectBox(const Domain& domain, const CoordBBox& box, openvdb::MaskTree& p
 /// tiles' own borders deep inside the material.
 void voxelizeTileBorders(openvdb::MaskTree& points)
 {
+    using MaskLeaf = openvdb::MaskTree::LeafNodeType;
+    using LowerNode = openvdb::MaskTree::RootNodeType::ChildNodeType::ChildNodeType;
     struct Tile {
         CoordBBox box;
         int depth; ///< tree depth holding the tile (root 0): smaller is larger
@@ -144,17 +198,30 @@ void voxelizeTileBorders(openvdb::MaskTree& points)
             const int dim = b.dim().x();
             CoordBBox shell = b;
             shell.expand(1);
+            // A leaf-sized tile (most): its neighbours in the same internal node are read from
+            // that node's table, and a neighbour leaf's points from its mask.
+            const LowerNode* node = dim == int(MaskLeaf::DIM) ? acc.probeConstNode<LowerNode>(b.min()) : nullptr;
+            const CoordBBox nodeBox = node ? node->getNodeBoundingBox() : CoordBBox();
             for (int o = 0; o < 27; ++o) {
                 const Coord step(o % 3 - 1, (o / 3) % 3 - 1, o / 9 - 1);
                 if (step == Coord(0)) continue;
                 const Coord shift(step.x() * dim, step.y() * dim, step.z() * dim);
                 const CoordBBox side(b.min() + shift, b.max() + shift);
-                const int depth = acc.getValueDepth(side.min());
-                if (depth >= 0 && depth <= t.depth && acc.isValueOn(side.min())) continue;
+                const MaskLeaf* leaf = nullptr; // the neighbour, when it is a leaf found so
+                if (node && nodeBox.isInside(side.min())) {
+                    // A leaf (deeper than the tile: scanned) or a tile of the tile's own size.
+                    const openvdb::Index n = LowerNode::coordToOffset(side.min());
+                    if (node->isChildMaskOn(n)) leaf = node->getTable()[n].getChild();
+                    else if (node->isValueMaskOn(n)) continue;
+                } else {
+                    const int depth = acc.getValueDepth(side.min());
+                    if (depth >= 0 && depth <= t.depth && acc.isValueOn(side.min())) continue;
+                }
+                if (leaf && allOn(leaf->getValueMask(), borderLayers()[size_t(o)])) continue;
                 CoordBBox part = shell;
                 part.intersect(side);
                 for (auto q = part.begin(); q; ++q) {
-                    if (acc.isValueOn(*q)) continue;
+                    if (leaf ? leaf->isValueOn(*q) : acc.isValueOn(*q)) continue;
                     // *q is outside: every tile point within one of it touches it.
                     CoordBBox near((*q).offsetBy(-1), (*q).offsetBy(1));
                     near.intersect(b);
@@ -213,10 +280,19 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
         // Tiles: constant regions, material or not as a whole.
         auto it = tree.cbeginValueAll();
         it.setMaxDepth(it.getLeafDepth() - 1); // tiles only: the leaves are classified above
-        for (; it; ++it) {
-            const CoordBBox box = coarseBoxOf(it.getBoundingBox(), s);
-            if (box.empty()) continue;
-            if (sampler.violated(it.getBoundingBox().min()) < 0) points->fill(box, true, true);
+        {
+            openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*points);
+            for (; it; ++it) {
+                // The tile's value is the grid's at every point it covers.
+                if (sampler.violated(it.getBoundingBox().min(), *it) >= 0) continue;
+                // At stride 1 the coarse box is the tile itself: the mask gets the same tile
+                // (what fill() makes of it), without fill's descent from the root.
+                if (s == 1) acc.addTile(it.getLevel(), it.getCoord(), true, true);
+                else {
+                    const CoordBBox box = coarseBoxOf(it.getBoundingBox(), s);
+                    if (!box.empty()) points->fill(box, true, true);
+                }
+            }
         }
         openvdb::tools::pruneInactive(*points); // leaves that hold no material point
     }
@@ -337,6 +413,9 @@ struct ScanLeaves {
             for (int x = -1; x < 8; ++x)
                 for (int y = -1; y < 8; ++y) {
                     const unsigned r[4] = {rows[x + 1][y + 1], rows[x + 2][y + 1], rows[x + 1][y + 2], rows[x + 2][y + 2]};
+                    // Four columns all material or all not (most): no block of them is mixed.
+                    const unsigned any = (r[0] | r[1] | r[2] | r[3]) & 0x3FFu, all = r[0] & r[1] & r[2] & r[3] & 0x3FFu;
+                    if (any == 0 || all == 0x3FFu) continue;
                     unsigned m[8];
                     for (unsigned critical = criticalBlocks(r, m); critical; critical &= critical - 1) {
                         const int k = __builtin_ctz(critical);

@@ -39,19 +39,6 @@ inline bool largestEigenvalue(double trace, double minors, double det, double& l
 
 } // namespace
 
-void Qef::add(const Vec3& p, const Vec3& n)
-{
-    mAtA[0] += n.x() * n.x();
-    mAtA[1] += n.x() * n.y();
-    mAtA[2] += n.x() * n.z();
-    mAtA[3] += n.y() * n.y();
-    mAtA[4] += n.y() * n.z();
-    mAtA[5] += n.z() * n.z();
-    mAtb += n * n.dot(p);
-    mSum += p;
-    ++mCount;
-}
-
 bool Qef::solveSmoothPatch(const Vec3& r, double truncation, Vec3& x) const
 {
     // Rank 1 (one plane, up to noise): the pseudo-inverse is v1 v1^T / l1, and the projector

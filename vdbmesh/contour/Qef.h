@@ -16,7 +16,19 @@ struct QefSolution {
 /// Accumulates planes (p_i, n_i); n_i need not be normalized (they are, here).
 class Qef {
 public:
-    void add(const Vec3& p, const Vec3& n);
+    /// Inline: called for every crossing of every boundary cell.
+    void add(const Vec3& p, const Vec3& n)
+    {
+        mAtA[0] += n.x() * n.x();
+        mAtA[1] += n.x() * n.y();
+        mAtA[2] += n.x() * n.z();
+        mAtA[3] += n.y() * n.y();
+        mAtA[4] += n.y() * n.z();
+        mAtA[5] += n.z() * n.z();
+        mAtb += n * n.dot(p);
+        mSum += p;
+        ++mCount;
+    }
     int count() const { return mCount; }
     /// Solves with singular values below @a truncation times the largest set to zero.
     QefSolution solve(double truncation = 0.1) const;

@@ -166,13 +166,19 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
                                     const Validity& valid, const IndexList& movable)
 {
     const size_t n = cells.positions.size();
-    // Positions before the move, of boundary vertices only (interior ones do not move).
+    // Positions before the move, of boundary vertices only (interior ones do not move). When
+    // every vertex is a boundary one and the projections were worked out while placing them
+    // (a surface at stride 1), each vertex trades its position for its entry of
+    // cells.projected, which so keeps the old positions: no copy of its own.
     const IndexList boundary = internal::boundaryVertices(cells);
-    std::vector<Vec3> before;
-    resizeLarge(before, boundary.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) before[i] = cells.positions[boundary[i]];
-    });
+    const bool inPlace = boundary.all && !cells.projection.empty();
+    std::vector<Vec3> copy;
+    if (!inPlace) {
+        resizeLarge(copy, boundary.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) copy[i] = cells.positions[boundary[i]];
+        });
+    }
     const double s = domain.stride;
     std::vector<char> onSurface;
     assignLarge(onSurface, n, char(0));
@@ -181,12 +187,15 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
         DomainSampler sampler(domain);
         for (size_t i = r.begin(); i != r.end(); ++i) {
             const size_t v = boundary[i];
-            if (cells.tag[v] < 0) continue;
-            // Worked out while the vertex was placed (and it has not moved since).
             const signed char done = cells.projection.empty() ? CellVertices::kProjectLater : cells.projection[v];
-            if (done != CellVertices::kProjectLater) {
-                if (done == CellVertices::kProjectionRejected) continue;
-                cells.positions[v] = cells.projected[v];
+            const bool keeps = cells.tag[v] < 0 || done == CellVertices::kProjectionRejected;
+            // Worked out while the vertex was placed (and it has not moved since).
+            const bool worked = !keeps && done != CellVertices::kProjectLater;
+            if (inPlace && worked) std::swap(cells.positions[v], cells.projected[v]);
+            else if (inPlace) cells.projected[v] = cells.positions[v];
+            if (keeps) continue;
+            if (worked) {
+                if (!inPlace) cells.positions[v] = cells.projected[v];
                 onSurface[v] = done == CellVertices::kProjectedOn;
                 continue;
             }
@@ -209,6 +218,8 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
             }
         }
     });
+    // Indexed like boundary (all: by vertex).
+    const Vec3* before = inPlace ? cells.projected.data() : copy.data();
     // Undo the moves around elements they invert, until none is inverted. Each pass undoes at
     // least one move (the positions before were valid), so this ends.
     internal::Marks marks(n);
