@@ -838,7 +838,7 @@ private:
     /// Rings of interior vertices that follow a boundary vertex settling onto its surface.
     static constexpr int kFollowerRings = 2;
     /// ... when the vertex is farther than this part of its local size from its surface.
-    static constexpr double kFollowDistance = 0.25;
+    static constexpr double kFollowDistance = 0.5;
 
     const Model& mModel;
     std::vector<Vec3>& mPoints;
