@@ -343,6 +343,16 @@ void Tool::reportAdapt(const AdaptReport& r)
     mNotes.push_back(line.str());
 }
 
+/// "stage times: name 0.123 s, ..." for -verbose.
+static std::string stageTimesLine(const StageTimes& times)
+{
+    std::ostringstream line;
+    line << "stage times:" << std::fixed << std::setprecision(3);
+    for (size_t k = 0; k < times.stages.size(); ++k)
+        line << (k ? ", " : " ") << times.stages[k].first << " " << times.stages[k].second << " s";
+    return line.str();
+}
+
 void Tool::reportContour(const ContourReport& report)
 {
     // Repairs change the topology the user asked for, so they are always reported.
@@ -356,12 +366,7 @@ void Tool::reportContour(const ContourReport& report)
              << " vertices projected (" << report.projectionKept << " kept), "
              << report.pulledToCenter << " pulled toward the cell centre";
         mNotes.push_back(line.str());
-        std::ostringstream times;
-        times << "stage times:" << std::fixed << std::setprecision(3);
-        for (size_t k = 0; k < report.times.stages.size(); ++k)
-            times << (k ? ", " : " ") << report.times.stages[k].first << " "
-                  << report.times.stages[k].second << " s";
-        mNotes.push_back(times.str());
+        mNotes.push_back(stageTimesLine(report.times));
     }
 }
 
@@ -475,10 +480,13 @@ void Tool::doSmooth(const ParsedAction& a)
     if (mDry) return;
     const SurfaceProjector project = isosurfaceProjector(*item.volume, item.options);
     SmoothReport report;
+    StageTimes bufferTime;
     if (item.isHex) {
         if (buffer && !item.buffered) {
             BufferLayerReport layer;
+            StageClock clock(&bufferTime);
             *item.hex = insertBufferLayer(*item.hex, BufferLayerOptions{}, &layer);
+            clock.mark("buffer layer");
             item.buffered = true;
             mNotes.push_back("buffer layer: " + std::to_string(layer.newHexes) + " hexes, " +
                              std::to_string(layer.twins) + " inner vertices");
@@ -497,6 +505,11 @@ void Tool::doSmooth(const ParsedAction& a)
     // smoother's notes with -verbose.
     for (const std::string& note : report.notes)
         if (mVerbose || note.rfind("WARNING", 0) == 0) mNotes.push_back(note);
+    if (mVerbose) {
+        for (const auto& stage : report.times.stages) bufferTime.add(stage.first, stage.second);
+        mNotes.push_back(stageTimesLine(bufferTime) + " (" + std::to_string(report.passes) +
+                         " optimization passes)");
+    }
 }
 
 void Tool::doQuality(const ParsedAction& a)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Benchmarks (not part of the tests): install, build, then time contouring against OpenVDB's
 # tools::volumeToMesh on the same grids in the same process, with 1 and all threads, print the
-# per-stage times and peak memory of the largest runs and the paper's Fig. 17 table.
+# per-stage times and peak memory of the largest runs, smoothing with 1 and all threads and the
+# paper's Fig. 17 table.
 #   bash scripts/bench.sh          # radii 100 and 200, r=1000 quad surface, Fig. 17 table
 #   bash scripts/bench.sh quick    # radii 100 and 200 only
 set -euo pipefail
@@ -22,6 +23,12 @@ echo "== adaptive interior hexes of a radius-1000 sphere (level=auto, err=featur
 out=$(mktemp -d)
 build/cmd/vdbmesh -verbose -sphere voxel=0.001 radius=1 -hex err=feature eps=0.4 -write "$out/r1000.vtu"
 rm -rf "$out"
+echo
+echo "== smoothing an adaptive sphere (voxel 0.006: 318,079 hexes with the buffer layer), 1 thread, then all =="
+for cpus in 0 "0-$(( $(nproc) - 1 ))"; do
+    taskset -c "$cpus" build/cmd/vdbmesh -verbose -sphere voxel=0.006 -hex err=feature eps=0.4 -smooth 2>&1 |
+        grep -E 'smooth: (inverted|[0-9.]+ s)' | sed "s/^/cpus $cpus: /"
+done
 echo
 echo "== Fig. 17 table =="
 build/tests/perf/fig17_table

@@ -58,5 +58,9 @@ grep -q "geo=0" "$T/print.txt" || fail "-print does not list the mesh"
 grep -q "^vdbmesh: -hex .*: [0-9.]* s$" "$T/verbose.txt" || fail "-verbose printed no time for -hex"
 grep -Eq "^vdbmesh: -hex: stage times: (starting level [0-9.]* s, )?material points [0-9.]* s, .*cell vertices \(QEF\) [0-9.]* s, .*hexes [0-9.]* s" "$T/verbose.txt" || fail "-verbose printed no per-stage times for -hex"
 grep -Eq "^vdbmesh: peak resident memory [0-9]+\.[0-9]{2} GiB$" "$T/verbose.txt" || fail "-verbose printed no peak memory"
+# ... and the smoother's phases, the buffer layer first.
+"$VDBMESH" -verbose -sphere voxel=0.2 -hex level=0 -smooth 2>"$T/smooth.txt" >/dev/null
+grep -Eq "^vdbmesh: -smooth: stage times: buffer layer [0-9.]* s, .*untangle [0-9.]* s, .*shape [0-9.]* s, worst-first [0-9.]* s, .* \([0-9]+ optimization passes\)$" "$T/smooth.txt" ||
+    fail "-verbose printed no per-phase times for -smooth: $(grep 'stage times' "$T/smooth.txt")"
 
 echo "cli_pipeline: all checks passed"

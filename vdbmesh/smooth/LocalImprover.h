@@ -7,6 +7,7 @@
 /// only moves one vertex at a time and compares the incident elements before and after.
 #pragma once
 
+#include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/quality/Quality.h"
 #include "vdbmesh/smooth/Smooth.h"
 
@@ -142,6 +143,9 @@ public:
 
     size_t colours() const { return mClasses.size(); }
 
+    /// Where optimize() adds the seconds of its phases (may be null).
+    void setTimes(StageTimes* times) { mTimes = times; }
+
     /// Marks the weak feature vertices (see classifyVertices): they give way below the scaled
     /// Jacobian target, not only below the feature floor.
     void setWeakFeatures(std::vector<char> weak) { mWeak = std::move(weak); }
@@ -244,9 +248,11 @@ public:
     int optimize(int shapePasses, int worstPasses, size_t& moves, size_t* relaxedOut = nullptr)
     {
         int passes = 0;
+        StageClock clock(mTimes);
         for (Mode mode : {Mode::Shape, Mode::Worst}) {
             std::vector<char> active(mPoints.size(), 1);
             passes += optimizePhase(mode, mode == Mode::Shape ? shapePasses : worstPasses, active, moves);
+            clock.mark(mode == Mode::Shape ? "shape" : "worst-first");
         }
         // Then quality before creases: feature vertices of the elements still under the feature
         // floor slide on their surface for more worst-first passes (on a noisy scan most QEF
@@ -276,6 +282,7 @@ public:
             }
             if (relaxed) passes += optimizePhase(Mode::Worst, 2 * worstPasses, active, moves);
             mKind = mStrict;
+            clock.mark("features");
         }
         if (relaxedOut) *relaxedOut = relaxed;
         if (mOptions.surfaceTether > 0 && worstPasses > 0) {
@@ -289,6 +296,7 @@ public:
                 updateBounds();
                 if (ran == 0 || !(mFloorScaled > worst + kTetherGain)) break;
             }
+            clock.mark("tether");
         }
         return passes;
     }
@@ -857,6 +865,7 @@ private:
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)
     std::vector<double> mTether; ///< per vertex, in the tether phase: how far it may leave its surface
     size_t mTetheredCount = 0;    ///< vertices tethered in any round
+    StageTimes* mTimes = nullptr;
     std::vector<char> mEverTethered;
 };
 

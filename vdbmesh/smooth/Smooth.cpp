@@ -228,6 +228,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                   const SmoothOptions& options, SmoothReport& r)
 {
     r = SmoothReport{};
+    StageClock clock(&r.times);
     const QualityReport before = measureQuality(mesh, Convention::Verdict);
     r.invertedBefore = before.inverted;
     r.minScaledJacobianBefore = before.metrics[int(Metric::ScaledJacobian)].worst;
@@ -239,6 +240,8 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                              options);
     r.notes.push_back(std::to_string(improver.colours()) + " vertex colours");
     improver.setWeakFeatures(std::move(weak));
+    improver.setTimes(&r.times);
+    clock.mark("measure and colour");
     if (options.untangle) {
         size_t freed = 0, away = 0;
         r.untanglePasses = improver.untangle(options.untanglePasses, r.moves, &freed, &away);
@@ -248,11 +251,13 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
         if (away)
             r.notes.push_back("untangling: " + std::to_string(away) +
                               " of them stay off their surface (projecting back would invert an element)");
+        clock.mark("untangle");
     }
     if (options.moveBoundary) {
         const size_t settled = improver.settleOnSurface();
         if (settled)
             r.notes.push_back(std::to_string(settled) + " boundary vertices moved (toward) onto their surface");
+        clock.mark("settle");
     }
 
     if (options.optimize) {
@@ -273,6 +278,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                               std::to_string(options.surfaceTether) + " of the local size");
     }
 
+    clock = StageClock(&r.times); // optimize() timed its own phases
     QualityReport after = measureQuality(mesh, Convention::Verdict);
     // The guarantee: never more inverted elements, never a lower worst scaled Jacobian. Every
     // kept move checks its own elements, so this only trips on what a local check cannot see
@@ -287,6 +293,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
     r.invertedAfter = after.inverted;
     r.minScaledJacobianAfter = after.metrics[int(Metric::ScaledJacobian)].worst;
     r.maxConditionAfter = after.metrics[int(Metric::Condition)].worst;
+    clock.mark("measure");
     if (r.invertedAfter)
         r.notes.push_back("WARNING: " + std::to_string(r.invertedAfter) +
                           " element(s) still inverted: their vertices are fixed, or no move of one vertex "

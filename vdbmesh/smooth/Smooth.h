@@ -38,6 +38,7 @@
 
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/Mesh.h"
+#include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/core/SurfaceProjector.h"
 #include "vdbmesh/core/Volume.h"
 
@@ -152,6 +153,7 @@ struct SmoothReport {
     size_t moves = 0;          ///< vertex moves longer than activeMove (all passes)
     size_t tethered = 0;       ///< boundary vertices let off their surface (surfaceTether)
     std::vector<std::string> notes;
+    StageTimes times;          ///< seconds per phase (measuring, untangling, shaping, ...)
 };
 
 /// Untangles and optimizes a hex mesh in place (see the file comment). Boundary vertices (those
