@@ -34,7 +34,7 @@ struct QuadValidity {
     const BoundaryQuads* quads;
     template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
     {
-        return quadMinScaledCornerArea(quads->quads[e], quads->outward(e), at) > kMinValidCorner;
+        return quadCornersAbove(quads->quads[e], quads->outward(e), at, kMinValidCorner);
     }
     template <typename Visit> void vertices(size_t e, Visit&& visit) const
     {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 
 namespace vdbmesh {
@@ -66,6 +67,51 @@ double quadMinScaledCornerArea(const Quad& quad, const Vec3& normal, PointAt&& p
         worst = std::min(worst, lengths > 0 ? a.cross(b).dot(normal) / lengths : -1.0);
     }
     return worst;
+}
+
+namespace detail {
+
+/// Whether a corner with edge vectors of squared lengths @a aa, @a bb and signed doubled area
+/// @a q fails quadMinScaledCornerArea(...) > @a threshold (its value is <= threshold; a NaN
+/// value fails nothing, as std::min skips it there).
+inline bool quadCornerFails(double q, double aa, double bb, double threshold)
+{
+    // q <= 0: the value is q / lengths <= 0 or -1, under a positive threshold.
+    if (q <= 0) return true;
+    // Compared squared, without the square roots and the division: the value is q / sqrt(aa bb)
+    // within a few rounding errors, so outside a 1e-9 relative band around the threshold the
+    // squared comparison decides as the exact value would (normal-range magnitudes only).
+    const double p = aa * bb, qq = q * q;
+    if (p > 1e-200 && p < 1e200 && qq > 1e-200 && qq < 1e200) {
+        const double bound = p * (threshold * threshold);
+        if (qq > bound * (1 + 1e-9)) return false;
+        if (qq < bound * (1 - 1e-9)) return true;
+    }
+    const double lengths = std::sqrt(aa) * std::sqrt(bb);
+    const double value = lengths > 0 ? q / lengths : -1.0;
+    return value <= threshold;
+}
+
+} // namespace detail
+
+/// quadMinScaledCornerArea(quad, normal, pointAt) > threshold, for a positive @a threshold,
+/// with the same outcome in every case but mostly without square roots or divisions: the
+/// validity test of the contouring stage, run on every boundary quad several times.
+template <typename PointAt>
+bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, double threshold)
+{
+    const Vec3 p[4] = {pointAt(quad[0]), pointAt(quad[1]), pointAt(quad[2]), pointAt(quad[3])};
+    // Corner c's vectors are edge c and minus edge c - 1. Rounding is symmetric, so x - y is
+    // exactly -(y - x) and a x (-e) exactly e x a: every value below has the bits of its
+    // counterpart in quadMinScaledCornerArea, from four edges instead of eight vectors.
+    const Vec3 edge[4] = {p[1] - p[0], p[2] - p[1], p[3] - p[2], p[0] - p[3]};
+    const double squared[4] = {edge[0].lengthSqr(), edge[1].lengthSqr(), edge[2].lengthSqr(), edge[3].lengthSqr()};
+    for (int c = 0; c < 4; ++c) {
+        const int before = (c + 3) % 4;
+        const double q = edge[before].cross(edge[c]).dot(normal);
+        if (detail::quadCornerFails(q, squared[c], squared[before], threshold)) return false;
+    }
+    return true;
 }
 
 } // namespace vdbmesh
