@@ -480,11 +480,11 @@ void Tool::doSmooth(const ParsedAction& a)
     if (mDry) return;
     const SurfaceProjector project = isosurfaceProjector(*item.volume, item.options);
     SmoothReport report;
-    StageTimes bufferTime;
+    StageTimes times; // the buffer layer's, then the smoother's phases
     if (item.isHex) {
         if (buffer && !item.buffered) {
             BufferLayerReport layer;
-            StageClock clock(&bufferTime);
+            StageClock clock(&times);
             *item.hex = insertBufferLayer(*item.hex, BufferLayerOptions{}, &layer);
             clock.mark("buffer layer");
             item.buffered = true;
@@ -506,8 +506,8 @@ void Tool::doSmooth(const ParsedAction& a)
     for (const std::string& note : report.notes)
         if (mVerbose || note.rfind("WARNING", 0) == 0) mNotes.push_back(note);
     if (mVerbose) {
-        for (const auto& stage : report.times.stages) bufferTime.add(stage.first, stage.second);
-        mNotes.push_back(stageTimesLine(bufferTime) + " (" + std::to_string(report.passes) +
+        for (const auto& stage : report.times.stages) times.add(stage.first, stage.second);
+        mNotes.push_back(stageTimesLine(times) + " (" + std::to_string(report.passes) +
                          " optimization passes)");
     }
 }

@@ -37,9 +37,6 @@ CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
                            floorDiv(fine.max().z(), stride)));
 }
 
-/// The coarse points of every leaf of @a tree, classified in place: the mask leaves that cover
-/// them are created first (serially, one per coarse leaf), then each fills its own voxels in
-/// parallel, so no thread writes another's leaf and nothing is collected in between.
 /// Material mask of a fine leaf's values @a data for grid terms only.
 openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* data)
 {
@@ -75,6 +72,10 @@ void classifyFineLeaves(const Domain& domain, const FloatTree& tree, openvdb::Ma
     for (auto& leaf : made) acc.addLeaf(leaf.release());
 }
 
+/// The coarse points of every leaf of @a tree, classified in place: the mask leaves that cover
+/// them are created first (serially, one per coarse leaf), then each fills its own voxels in
+/// parallel, so no thread writes another's leaf and nothing is collected in between.
+/// (At stride 1 with grid terms only: classifyFineLeaves.)
 void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::MaskTree& points)
 {
     const int s = domain.stride;
