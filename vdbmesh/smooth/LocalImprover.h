@@ -465,7 +465,12 @@ private:
         double firstGain = 0;
         for (int pass = 0; pass < budget; ++pass) {
             std::vector<char> moved;
-            if (mode == Mode::Shape) updateBounds();
+            updateBounds();
+            // Worst-first lifts the worst corners: a vertex whose corners all lie kWorstBand
+            // above the mesh's worst weighs under exp(-sharpness * band) of it in the energy;
+            // under kWorstAbove its moves still lift the poorer elements.
+            mWorstSkip = std::max(std::min(mFloorScaled, conditionScale() / mCeilingCondition) + kWorstBand,
+                                  kWorstAbove);
             double gain = 0;
             const size_t count = runPass(mode, &active, &moved, &gain);
             moves += count;
@@ -534,6 +539,12 @@ private:
     /// few passes, while the passes would go on moving the others a little. (Shaping has no such
     /// stop: its late passes, of small gains, still open the worst corners.)
     static constexpr double kWorstStop = 1e-3;
+    /// Worst-first passes visit only the vertices with a corner quality (scaled Jacobian, or
+    /// conditionScale / kappa) within kWorstBand of the mesh's worst or under kWorstAbove. (All
+    /// others took normalized steps on energies down to 1e-12, most of the phase's time; with
+    /// the band alone, the MRI scan's share of hexes above 0.5 fell from 93% to 59%.)
+    static constexpr double kWorstBand = 0.25;
+    static constexpr double kWorstAbove = 0.85;
 
     /// One pass over the colour classes; each class in parallel. Returns the moves longer than
     /// activeMove (smaller ones are kept but do not count); @a gain gets the energy decrease.
@@ -561,6 +572,9 @@ private:
         if (movedOut) movedOut->swap(moved);
         return count;
     }
+
+    /// q = conditionScale / kappa weighs a condition number next to a scaled Jacobian q.
+    double conditionScale() const { return mOptions.targetScaledJacobian * mOptions.targetCondition; }
 
     /// Mean length of the edges at @a v (the local size).
     double localSize(Index v) const
@@ -618,6 +632,25 @@ private:
         LocalEval ev;
         for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e) mModel.score(*e, at, params, ev);
         return ev;
+    }
+
+    /// The energy's gradient at @a x (its value there @a energy): exact where the model gives
+    /// it, else forward differences of step @a delta.
+    Vec3 gradientAt(const Neighbourhood& hood, Index v, const Vec3& x, const ScoreParams& params, double delta,
+                    double energy) const
+    {
+        Vec3 g(0.0);
+        if constexpr (Model::kExactGradient) {
+            auto at = [&](Index u) -> const Vec3& { return u == v ? x : mPoints[u]; };
+            for (const auto& item : hood.items) g += mModel.gradientPart(item.element, item.corner, at, params);
+        } else {
+            for (int a = 0; a < 3; ++a) {
+                Vec3 hi = x;
+                hi[a] += delta;
+                g[a] = (evalAt(hood, v, hi, params).energy - energy) / delta;
+            }
+        }
+        return g;
     }
 
     /// The candidate position: @a y constrained to the vertex's surface or edge line.
@@ -745,15 +778,8 @@ private:
     {
         bool moved = false;
         for (int step = 0; step < mOptions.innerSteps; ++step) {
-            // Forward differences: the energy at x is known, and the line search below only
-            // needs a descent direction.
-            Vec3 g;
-            for (int a = 0; a < 3; ++a) {
-                Vec3 hi = x;
-                hi[a] += delta;
-                g[a] = (evalAt(hood, v, hi, params).energy - state.energy) / delta;
-            }
-            Vec3 d = -g;
+            // The line search below only needs a descent direction.
+            Vec3 d = -gradientAt(hood, v, x, params, delta, state.energy);
             if (!constrainDirection(v, d)) break;
             const double len = d.length();
             if (!(len > 0) || !std::isfinite(len)) break;
@@ -789,7 +815,7 @@ private:
         params.mode = mode;
         const bool untangling = mode == Mode::Untangle || mode == Mode::UntangleJacobian;
         params.sharpness = untangling ? 10.0 : mOptions.sharpness;
-        params.conditionScale = mOptions.targetScaledJacobian * mOptions.targetCondition;
+        params.conditionScale = conditionScale();
         params.size = h;
         thread_local Neighbourhood hood;
         gather(v, params, hood);
@@ -799,6 +825,9 @@ private:
         const double startEnergy = state.energy;
         if (!untangling && state.inverted == 0 && state.minScaled > mOptions.skipAbove &&
             state.maxCondition < mOptions.skipCondition)
+            return false;
+        if (mode == Mode::Worst && state.inverted == 0 && state.maxCondition > 0 &&
+            std::min(state.minScaled, params.conditionScale / state.maxCondition) > mWorstSkip)
             return false;
         bool moved = false;
 
@@ -860,6 +889,7 @@ private:
     Adjacency mIncident, mEdges;
     std::vector<std::vector<Index>> mClasses;
     double mFloorScaled = -1.0, mCeilingCondition = kMetricUndefined; ///< see updateBounds()
+    double mWorstSkip = 2.0; ///< worst-first: vertices whose corners are all above this stay
     std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
     std::vector<double> mGain; ///< per vertex, in a pass: the energy its move took off
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)

@@ -1,13 +1,14 @@
 /// @file Smooth.cpp
-/// @brief smoothHexMesh and smoothQuadMesh (Smooth.h): the element models the improvement
-/// engine (LocalImprover.h) scores, and the driver that measures before and after.
+/// @brief smoothHexMesh and smoothQuadMesh (Smooth.h): the driver that classifies the vertices,
+/// runs the improvement engine (LocalImprover.h) on an element model (ElementModels.h) and
+/// measures before and after.
 
 #include "vdbmesh/smooth/Smooth.h"
 
 #include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/quality/Quality.h"
-#include "vdbmesh/smooth/LocalImprover.h"
+#include "vdbmesh/smooth/ElementModels.h"
 
 #include <sstream>
 
@@ -16,190 +17,6 @@ namespace vdbmesh {
 namespace {
 
 using namespace smooth::internal;
-
-/// Verdict's threshold below which a squared length or determinant counts as zero.
-constexpr double kTiny = 1e-30;
-/// Energy of an inverted point in the shape energy: far above any condition number squared.
-constexpr double kInvertedEnergy = 1e8;
-/// Untangling pushes every scaled Jacobian above this: a squared hinge on the scaled (not the
-/// plain) Jacobian, so an inverted sliver of a buffer layer weighs as much as a large hex.
-constexpr double kUntangleAim = 0.25;
-
-/// The last-resort untangler pushes every Jacobian (divided by the cube of the local size, 1
-/// for a unit cube's corner) above this.
-constexpr double kJacobianAim = 0.1;
-
-inline double untangleEnergy(double scaled)
-{
-    const double gap = std::max(0.0, kUntangleAim - scaled);
-    return gap * gap;
-}
-
-inline double jacobianUntangleEnergy(double normalized)
-{
-    const double gap = std::max(0.0, kJacobianAim - normalized);
-    return gap * gap;
-}
-
-/// Adds one Verdict point of a hex (corner or centre) to @a ev: scaled Jacobian, Jacobian,
-/// condition (corners only) and the energy of the mode.
-/// @param jacobianScale  1 for corners, 1/64 for the centre (its axes are 4x edges)
-inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double jacobianScale, bool corner,
-                          const ScoreParams& p, LocalEval& ev, bool& inverted)
-{
-    const double det = tripleProduct(a, b, c);
-    const double la = a.lengthSqr(), lb = b.lengthSqr(), lc = c.lengthSqr();
-    const double scaled = (la > kTiny && lb > kTiny && lc > kTiny) ? det / std::sqrt(la * lb * lc) : -1.0;
-    const double jac = det * jacobianScale;
-    if (jac <= 0) inverted = true;
-    ev.minScaled = std::min(ev.minScaled, scaled);
-    const double normalized = jac / (p.size * p.size * p.size);
-    ev.minJacobian = std::min(ev.minJacobian, normalized);
-    double condition = kMetricUndefined;
-    if (det > kTiny) {
-        const double adj = a.cross(b).lengthSqr() + b.cross(c).lengthSqr() + c.cross(a).lengthSqr();
-        condition = std::sqrt((la + lb + lc) * adj) / det / 3.0;
-    }
-    if (corner) ev.maxCondition = std::max(ev.maxCondition, condition);
-    switch (p.mode) {
-    case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
-    case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
-    case Mode::Shape: ev.energy += det > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled); break;
-    case Mode::Worst:
-        ev.energy += penalty(p.sharpness, scaled);
-        if (corner) ev.energy += penalty(p.sharpness, det > kTiny ? p.conditionScale / condition : -1.0);
-        break;
-    }
-}
-
-/// Hexes scored at Verdict's 9 points (8 corners and the centre).
-struct HexModel {
-    const std::vector<Hex>* hexes;
-    const std::vector<Quad>* boundary;
-    Adjacency vertexQuads; ///< vertex -> boundary quads, for the surface normal
-
-    const std::vector<Hex>& elements() const { return *hexes; }
-
-    template <typename F> void forEachEdge(const Hex& h, F&& f) const
-    {
-        for (const auto& e : kHexEdges) f(h[e[0]], h[e[1]]);
-    }
-
-    template <typename PointAt>
-    void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
-    {
-        bool inverted = false;
-        scorePoints(e, 0xFF, true, at, p, ev, inverted);
-        ev.inverted += inverted;
-    }
-
-    /// The Verdict points of hex @a e that move with its corner @a c (moving: the centre, c and
-    /// its three edge neighbours) or that do not (the four others); @a inverted is or-ed.
-    template <typename PointAt>
-    void scorePart(size_t e, int c, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
-                   bool& inverted) const
-    {
-        unsigned mask = 1u << c;
-        for (int k : kHexCornerNeighbours[c]) mask |= 1u << k;
-        scorePoints(e, moving ? mask : ~mask & 0xFFu, moving, at, p, ev, inverted);
-    }
-
-    template <typename PointAt>
-    void scorePoints(size_t e, unsigned corners, bool centre, const PointAt& at, const ScoreParams& p,
-                     LocalEval& ev, bool& inverted) const
-    {
-        const Hex& h = (*hexes)[e];
-        Vec3 x[8];
-        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
-        if (centre)
-            scoreHexPoint((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
-                          (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
-                          (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p, ev,
-                          inverted);
-        for (int i = 0; i < 8; ++i) {
-            if (!(corners >> i & 1u)) continue;
-            const auto& n = kHexCornerNeighbours[i];
-            scoreHexPoint(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, ev, inverted);
-        }
-    }
-
-    bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
-    {
-        return vertexNormal(v, vertexQuads, *boundary, points, n);
-    }
-};
-
-/// Quads scored at their 4 corners, signed by the centre normal (Verdict); a quad whose centre
-/// normal turns against its normal before smoothing counts as inverted.
-struct QuadModel {
-    const std::vector<Quad>* quads;
-    std::vector<Vec3> reference; ///< per quad: centre normal before smoothing
-    Adjacency vertexQuads;
-
-    const std::vector<Quad>& elements() const { return *quads; }
-
-    template <typename F> void forEachEdge(const Quad& q, F&& f) const
-    {
-        for (int c = 0; c < 4; ++c) f(q[c], q[(c + 1) % 4]);
-    }
-
-    template <typename PointAt>
-    void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
-    {
-        const Quad& q = (*quads)[e];
-        Vec3 x[4];
-        for (int i = 0; i < 4; ++i) x[i] = at(q[i]);
-        Vec3 n = (x[2] - x[0]).cross(x[3] - x[1]);
-        const double nl = n.length();
-        bool inverted = !(nl > 0) || n.dot(reference[e]) <= 0;
-        if (nl > 0) n /= nl;
-        for (int i = 0; i < 4; ++i) {
-            const Vec3 a = x[(i + 1) % 4] - x[i], b = x[(i + 3) % 4] - x[i];
-            const double area = n.dot(a.cross(b));
-            const double la = a.lengthSqr(), lb = b.lengthSqr();
-            double scaled = (la > kTiny && lb > kTiny) ? area / std::sqrt(la * lb) : -1.0;
-            if (area <= 0) inverted = true;
-            const double condition = area > kTiny ? (la + lb) / (2.0 * area) : kMetricUndefined;
-            const double normalized = area / (p.size * p.size);
-            ev.minScaled = std::min(ev.minScaled, scaled);
-            ev.minJacobian = std::min(ev.minJacobian, normalized);
-            ev.maxCondition = std::max(ev.maxCondition, condition);
-            switch (p.mode) {
-            case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
-            case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
-            case Mode::Shape:
-                ev.energy += area > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled);
-                break;
-            case Mode::Worst:
-                ev.energy += penalty(p.sharpness, scaled);
-                ev.energy += penalty(p.sharpness, area > kTiny ? p.conditionScale / condition : -1.0);
-                break;
-            }
-        }
-        if (inverted) ev.minScaled = std::min(ev.minScaled, -1.0);
-        ev.inverted += inverted;
-    }
-
-    /// Every corner of a quad moves with each of its vertices (through the centre normal).
-    template <typename PointAt>
-    void scorePart(size_t e, int, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
-                   bool& inverted) const
-    {
-        if (!moving) return;
-        LocalEval part;
-        score(e, at, p, part);
-        ev.minScaled = std::min(ev.minScaled, part.minScaled);
-        ev.minJacobian = std::min(ev.minJacobian, part.minJacobian);
-        ev.maxCondition = std::max(ev.maxCondition, part.maxCondition);
-        ev.energy += part.energy;
-        inverted = inverted || part.inverted > 0;
-    }
-
-    bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
-    {
-        return vertexNormal(v, vertexQuads, *quads, points, n);
-    }
-};
 
 template <typename Element>
 void checkIndices(const std::vector<Element>& elements, size_t n, const char* what)

@@ -4,8 +4,9 @@
 /// elements, and optimization of the worst corner quality per vertex, with boundary vertices
 /// sliding on their surface, sharp-edge vertices on their edge and corners fixed.
 ///
-/// Every move is local to one vertex, a line-searched gradient step (forward differences) on a
-/// smooth energy of the incident corners, and is kept only when that energy decreases, no
+/// Every move is local to one vertex, a line-searched gradient step (exact derivatives for hexes,
+/// forward differences for quads) on a smooth energy of the incident corners, and is kept only
+/// when that energy decreases, no
 /// incident element inverts and the worst quality bound holds:
 /// - untangling (squared hinge on the scaled Jacobians below 0.25): no incident element
 ///   inverts; feature vertices of inverted elements slide on their surface once the plain
@@ -17,7 +18,8 @@
 ///   element stays above the mesh's worst scaled Jacobian at the start of the pass;
 /// - worst-first (smooth minimum of scaled Jacobians and inverse condition numbers, section 6):
 ///   the smallest incident scaled Jacobian does not drop (the "smart" rule of section 5 (c));
-///   where the gradient stalls under SmoothOptions::featureFloor, a pattern search (26
+///   only vertices with a corner under 0.85 or within 0.25 of the mesh's worst move (the
+///   energy of the others is negligible, and they only wandered); where the gradient stalls under SmoothOptions::featureFloor, a pattern search (26
 ///   directions, a few step sizes) raises it where the worst corner is not smooth.
 /// So the mesh's minimum scaled Jacobian never decreases; should the final measurement show
 /// more inverted elements or a lower minimum than the input (which the local checks exclude),

@@ -1,0 +1,113 @@
+// The hex model's exact energy gradient (ElementModels.h, PointEnergy.h) equals central
+// differences of the energy it scores, for every mode and every corner of distorted hexes: good
+// ones, ones under the untangling aims, and inverted ones.
+#include "vdbmesh/smooth/ElementModels.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace vdbmesh;
+using namespace vdbmesh::smooth::internal;
+
+namespace {
+
+const Vec3 kUnitCube[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+
+/// The energy of the hex's points that move with corner @a m, with corner m at @a y.
+double movingEnergy(const HexModel& model, const std::vector<Vec3>& points, int m, const Vec3& y,
+                    const ScoreParams& p)
+{
+    auto at = [&](Index u) -> const Vec3& { return int(u) == m ? y : points[u]; };
+    LocalEval ev;
+    bool inverted = false;
+    model.scorePart(0, m, true, at, p, ev, inverted);
+    return ev.energy;
+}
+
+struct Counts {
+    int compared = 0, nonzero = 0;
+};
+
+/// Compares the exact gradient with central differences at every corner of @a points in @a mode;
+/// corners where the energy has a kink within the difference step are skipped (counted apart).
+Counts compareGradients(const std::vector<Vec3>& points, Mode mode, double size)
+{
+    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
+    const std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    ScoreParams p;
+    p.mode = mode;
+    p.size = size;
+    p.sharpness = 30.0;
+    p.conditionScale = 1.8;
+    Counts counts;
+    for (int m = 0; m < 8; ++m) {
+        auto at = [&](Index u) -> const Vec3& { return points[u]; };
+        const Vec3 exact = model.gradientPart(0, m, at, p);
+        const double step = 1e-6 * size;
+        Vec3 central, forward, backward;
+        const double e0 = movingEnergy(model, points, m, points[m], p);
+        for (int a = 0; a < 3; ++a) {
+            Vec3 hi = points[m], lo = points[m];
+            hi[a] += step;
+            lo[a] -= step;
+            const double eh = movingEnergy(model, points, m, hi, p), el = movingEnergy(model, points, m, lo, p);
+            central[a] = (eh - el) / (2 * step);
+            forward[a] = (eh - e0) / step;
+            backward[a] = (e0 - el) / step;
+        }
+        const double scale = std::max({central.length(), exact.length(), 1e-12});
+        // A hinge or an inversion switching within the step: one-sided differences disagree.
+        if ((forward - backward).length() > 1e-3 * scale) continue;
+        // Round-off of the differences: an inverted corner's exp(sharpness) term dwarfs the rest.
+        if (std::abs(e0) * 1e-15 / step > 1e-5 * scale) continue;
+        ++counts.compared;
+        counts.nonzero += exact.length() > 1e-9;
+        EXPECT_LT((exact - central).length(), 1e-4 * scale)
+            << "mode " << int(mode) << " corner " << m << ": exact " << exact << " vs differences " << central;
+    }
+    return counts;
+}
+
+} // namespace
+
+TEST(ElementGradient, ExactGradientMatchesDifferencesInEveryMode)
+{
+    std::mt19937 generator(7);
+    auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
+    for (Mode mode : {Mode::Untangle, Mode::UntangleJacobian, Mode::Shape, Mode::Worst}) {
+        Counts total;
+        // Mild to strong distortion: the strong ones fall under the untangling aims or invert.
+        for (double amplitude : {0.1, 0.3, 0.5, 0.8}) {
+            for (int trial = 0; trial < 20; ++trial) {
+                std::vector<Vec3> points(kUnitCube, kUnitCube + 8);
+                const double size = 0.5 + 0.5 * (uniform() + 1.0);
+                for (Vec3& x : points) {
+                    x *= size;
+                    for (int a = 0; a < 3; ++a) x[a] += amplitude * size * uniform();
+                }
+                const Counts c = compareGradients(points, mode, size);
+                total.compared += c.compared;
+                total.nonzero += c.nonzero;
+            }
+        }
+        // Most corners are compared, and (every mode) many with a gradient that is not zero.
+        EXPECT_GT(total.compared, 400) << "mode " << int(mode);
+        EXPECT_GT(total.nonzero, 100) << "mode " << int(mode);
+    }
+}
+
+TEST(ElementGradient, CubeCornersAreStationaryForShape)
+{
+    // The unit cube minimizes every condition number: no corner's shape energy has a slope.
+    const std::vector<Vec3> points(kUnitCube, kUnitCube + 8);
+    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
+    const std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    ScoreParams p;
+    p.mode = Mode::Shape;
+    auto at = [&](Index u) -> const Vec3& { return points[u]; };
+    for (int m = 0; m < 8; ++m) EXPECT_LT(model.gradientPart(0, m, at, p).length(), 1e-12) << "corner " << m;
+}

@@ -1,0 +1,188 @@
+/// @file ElementModels.h
+/// @brief What the improvement engine (LocalImprover.h) scores: hexes at Verdict's 9 points,
+/// quads at their 4 corners, with the parts that move with one vertex and (hexes) the exact
+/// gradient of the energy. Internal to vdbmesh/smooth.
+#pragma once
+
+#include "vdbmesh/core/ElementGeometry.h"
+#include "vdbmesh/smooth/LocalImprover.h"
+#include "vdbmesh/smooth/PointEnergy.h"
+
+#include <vector>
+
+namespace vdbmesh {
+namespace smooth {
+namespace internal {
+
+/// Hexes scored at Verdict's 9 points (8 corners and the centre).
+struct HexModel {
+    const std::vector<Hex>* hexes;
+    const std::vector<Quad>* boundary;
+    Adjacency vertexQuads; ///< vertex -> boundary quads, for the surface normal
+
+    const std::vector<Hex>& elements() const { return *hexes; }
+
+    template <typename F> void forEachEdge(const Hex& h, F&& f) const
+    {
+        for (const auto& e : kHexEdges) f(h[e[0]], h[e[1]]);
+    }
+
+    template <typename PointAt>
+    void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
+    {
+        bool inverted = false;
+        scorePoints(e, 0xFF, true, at, p, ev, inverted);
+        ev.inverted += inverted;
+    }
+
+    /// The Verdict points of hex @a e that move with its corner @a c (moving: the centre, c and
+    /// its three edge neighbours) or that do not (the four others); @a inverted is or-ed.
+    template <typename PointAt>
+    void scorePart(size_t e, int c, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
+                   bool& inverted) const
+    {
+        unsigned mask = 1u << c;
+        for (int k : kHexCornerNeighbours[c]) mask |= 1u << k;
+        scorePoints(e, moving ? mask : ~mask & 0xFFu, moving, at, p, ev, inverted);
+    }
+
+    template <typename PointAt>
+    void scorePoints(size_t e, unsigned corners, bool centre, const PointAt& at, const ScoreParams& p,
+                     LocalEval& ev, bool& inverted) const
+    {
+        const Hex& h = (*hexes)[e];
+        Vec3 x[8];
+        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
+        if (centre)
+            scoreHexPoint((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
+                          (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
+                          (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p, ev,
+                          inverted);
+        for (int i = 0; i < 8; ++i) {
+            if (!(corners >> i & 1u)) continue;
+            const auto& n = kHexCornerNeighbours[i];
+            scoreHexPoint(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, ev, inverted);
+        }
+    }
+
+    /// The energy's derivatives are exact (PointEnergy.h).
+    static constexpr bool kExactGradient = true;
+
+    /// d energy / d x of the Verdict points of hex @a e that move with its corner @a m (the
+    /// centre, m and m's three edge neighbours).
+    template <typename PointAt>
+    Vec3 gradientPart(size_t e, int m, const PointAt& at, const ScoreParams& p) const
+    {
+        const Hex& h = (*hexes)[e];
+        Vec3 x[8];
+        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
+        Vec3 d[3];
+        // The centre's axes are sums of opposite faces: corner m counts + on the far ones.
+        hexPointEnergyGradient((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
+                               (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
+                               (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p,
+                               0x7u, d);
+        const bool far[3] = {m == 1 || m == 2 || m == 5 || m == 6, m == 2 || m == 3 || m == 6 || m == 7, m >= 4};
+        Vec3 g(0.0);
+        for (int k = 0; k < 3; ++k) g += far[k] ? d[k] : -d[k];
+        // Corner m moves all three of its axes; each edge neighbour, the one axis toward m.
+        const auto& own = kHexCornerNeighbours[m];
+        hexPointEnergyGradient(x[own[0]] - x[m], x[own[1]] - x[m], x[own[2]] - x[m], 1.0, true, p, 0x7u, d);
+        g -= d[0] + d[1] + d[2];
+        for (int i : own) {
+            const auto& n = kHexCornerNeighbours[i];
+            const int k = n[0] == m ? 0 : n[1] == m ? 1 : 2;
+            hexPointEnergyGradient(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, 1u << k, d);
+            g += d[k];
+        }
+        return g;
+    }
+
+    bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
+    {
+        return vertexNormal(v, vertexQuads, *boundary, points, n);
+    }
+};
+
+/// Quads scored at their 4 corners, signed by the centre normal (Verdict); a quad whose centre
+/// normal turns against its normal before smoothing counts as inverted.
+struct QuadModel {
+    const std::vector<Quad>* quads;
+    std::vector<Vec3> reference; ///< per quad: centre normal before smoothing
+    Adjacency vertexQuads;
+
+    const std::vector<Quad>& elements() const { return *quads; }
+
+    template <typename F> void forEachEdge(const Quad& q, F&& f) const
+    {
+        for (int c = 0; c < 4; ++c) f(q[c], q[(c + 1) % 4]);
+    }
+
+    template <typename PointAt>
+    void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
+    {
+        const Quad& q = (*quads)[e];
+        Vec3 x[4];
+        for (int i = 0; i < 4; ++i) x[i] = at(q[i]);
+        Vec3 n = (x[2] - x[0]).cross(x[3] - x[1]);
+        const double nl = n.length();
+        bool inverted = !(nl > 0) || n.dot(reference[e]) <= 0;
+        if (nl > 0) n /= nl;
+        for (int i = 0; i < 4; ++i) {
+            const Vec3 a = x[(i + 1) % 4] - x[i], b = x[(i + 3) % 4] - x[i];
+            const double area = n.dot(a.cross(b));
+            const double la = a.lengthSqr(), lb = b.lengthSqr();
+            double scaled = (la > kTiny && lb > kTiny) ? area / std::sqrt(la * lb) : -1.0;
+            if (area <= 0) inverted = true;
+            const double condition = area > kTiny ? (la + lb) / (2.0 * area) : kMetricUndefined;
+            const double normalized = area / (p.size * p.size);
+            ev.minScaled = std::min(ev.minScaled, scaled);
+            ev.minJacobian = std::min(ev.minJacobian, normalized);
+            ev.maxCondition = std::max(ev.maxCondition, condition);
+            switch (p.mode) {
+            case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
+            case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
+            case Mode::Shape:
+                ev.energy += area > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled);
+                break;
+            case Mode::Worst:
+                ev.energy += penalty(p.sharpness, scaled);
+                ev.energy += penalty(p.sharpness, area > kTiny ? p.conditionScale / condition : -1.0);
+                break;
+            }
+        }
+        if (inverted) ev.minScaled = std::min(ev.minScaled, -1.0);
+        ev.inverted += inverted;
+    }
+
+    /// Every corner of a quad moves with each of its vertices (through the centre normal).
+    template <typename PointAt>
+    void scorePart(size_t e, int, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
+                   bool& inverted) const
+    {
+        if (!moving) return;
+        LocalEval part;
+        score(e, at, p, part);
+        ev.minScaled = std::min(ev.minScaled, part.minScaled);
+        ev.minJacobian = std::min(ev.minJacobian, part.minJacobian);
+        ev.maxCondition = std::max(ev.maxCondition, part.maxCondition);
+        ev.energy += part.energy;
+        inverted = inverted || part.inverted > 0;
+    }
+
+    /// The corners' normal makes exact derivatives long: the engine takes differences.
+    static constexpr bool kExactGradient = false;
+    template <typename PointAt> Vec3 gradientPart(size_t, int, const PointAt&, const ScoreParams&) const
+    {
+        return Vec3(0.0);
+    }
+
+    bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
+    {
+        return vertexNormal(v, vertexQuads, *quads, points, n);
+    }
+};
+
+} // namespace internal
+} // namespace smooth
+} // namespace vdbmesh
