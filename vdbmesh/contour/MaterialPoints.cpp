@@ -236,6 +236,14 @@ void voxelizeTileBorders(openvdb::MaskTree& points)
         for (const Coord& c : touch) acc.setValueOn(c);
 }
 
+/// @a points with the explicit voxels @a voxelize asks for.
+openvdb::MaskTree::Ptr voxelized(openvdb::MaskTree::Ptr points, Voxelize voxelize)
+{
+    if (voxelize == Voxelize::All) points->voxelizeActiveTiles();
+    else if (voxelize == Voxelize::Boundary) voxelizeTileBorders(*points);
+    return points;
+}
+
 } // namespace
 
 openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
@@ -298,9 +306,7 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
         openvdb::tools::pruneInactive(*points); // leaves that hold no material point
     }
 
-    if (voxelize == Voxelize::All) points->voxelizeActiveTiles();
-    else voxelizeTileBorders(*points);
-    return points;
+    return voxelized(points, voxelize);
 }
 
 bool isCriticalBlock(const bool m[8])
@@ -513,6 +519,88 @@ size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain, openvdb
     }
     throw InputError(domain.source, "could not repair the non-manifold grid-point patterns "
                                     "(try a coarser level=)");
+}
+
+namespace {
+
+using LowerMaskNode = openvdb::MaskTree::RootNodeType::ChildNodeType::ChildNodeType;
+
+/// What one lowest internal node of a finer set gives the coarser one (see
+/// coarserMaterialPoints): leaves, and the origins of leaf-sized tiles.
+struct CoarserPart {
+    std::vector<std::unique_ptr<MaskLeaf>> leaves;
+    std::vector<Coord> tiles;
+};
+
+/// The coarser points of the 64^3 coarse points below finer @a node: each coarse leaf halves
+/// 2x2x2 of its slots, the one at octant (dx, dy, dz) giving the coarse leaf's voxels
+/// (4dx + i, 4dy + j, 4dz + l) from its own (2i, 2j, 2l).
+CoarserPart coarserPart(const LowerMaskNode& node)
+{
+    CoarserPart part;
+    const Coord half(node.origin().x() / 2, node.origin().y() / 2, node.origin().z() / 2);
+    for (int g = 0; g < 512; ++g) {
+        const Coord group(g >> 6, (g >> 3) & 7, g & 7);
+        const MaskLeaf* child[8];
+        bool tileOn[8], anyChild = false, allOn = true, anyOn = false;
+        for (int o = 0; o < 8; ++o) {
+            const Coord slot = node.origin().offsetBy(8 * (2 * group.x() + (o >> 2)),
+                                                      8 * (2 * group.y() + ((o >> 1) & 1)),
+                                                      8 * (2 * group.z() + (o & 1)));
+            const openvdb::Index n = LowerMaskNode::coordToOffset(slot);
+            child[o] = node.isChildMaskOn(n) ? node.getTable()[n].getChild() : nullptr;
+            tileOn[o] = !child[o] && node.isValueMaskOn(n);
+            anyChild |= child[o] != nullptr;
+            allOn &= tileOn[o];
+            anyOn |= tileOn[o];
+        }
+        const Coord origin = half.offsetBy(8 * group.x(), 8 * group.y(), 8 * group.z());
+        if (!anyChild) {
+            if (allOn) part.tiles.push_back(origin);
+            if (allOn || !anyOn) continue;
+        }
+        openvdb::util::NodeMask<3> mask;
+        for (int o = 0; o < 8; ++o)
+            for (int i = 0; i < 4; ++i)
+                for (int j = 0; j < 4; ++j)
+                    for (int l = 0; l < 4; ++l) {
+                        const openvdb::Index from = (2 * i) << 6 | (2 * j) << 3 | 2 * l;
+                        const openvdb::Index to = (4 * (o >> 2) + i) << 6 | (4 * ((o >> 1) & 1) + j) << 3 |
+                                                  (4 * (o & 1) + l);
+                        if (child[o] ? child[o]->getValueMask().isOn(from) : tileOn[o]) mask.setOn(to);
+                    }
+        if (mask.isOff()) continue;
+        part.leaves.push_back(std::make_unique<MaskLeaf>(origin));
+        part.leaves.back()->setValueMask(mask);
+    }
+    return part;
+}
+
+} // namespace
+
+openvdb::MaskTree::Ptr coarserMaterialPoints(const openvdb::MaskTree& points, Voxelize voxelize)
+{
+    auto coarse = std::make_shared<openvdb::MaskTree>();
+    // Tiles above the lowest internal nodes: boxes of 128^3 or more, halved.
+    {
+        auto it = points.cbeginValueOn();
+        it.setMaxDepth(it.getLeafDepth() - 2);
+        for (; it; ++it)
+            coarse->fill(coarseBoxOf(it.getBoundingBox(), 2), true, true);
+    }
+    // Below them, node by node in parallel; linked into the tree serially.
+    std::vector<const LowerMaskNode*> nodes;
+    points.getNodes(nodes);
+    std::vector<CoarserPart> parts(nodes.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nodes.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t n = r.begin(); n != r.end(); ++n) parts[n] = coarserPart(*nodes[n]);
+    });
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*coarse);
+    for (CoarserPart& part : parts) {
+        for (const Coord& c : part.tiles) acc.addTile(1, c, true, true);
+        for (auto& leaf : part.leaves) acc.addLeaf(leaf.release());
+    }
+    return voxelized(coarse, voxelize);
 }
 
 } // namespace contour

@@ -14,11 +14,17 @@ namespace contour {
 /// How much of the set must be explicit voxels rather than tiles.
 enum class Voxelize {
     Boundary, ///< only points next to non-material ones (enough for surfaces)
-    All       ///< every point (a hex is built around each)
+    All,      ///< every point (a hex is built around each)
+    None      ///< tiles as they fall (for questions about the set, not surfacePoints)
 };
 
 /// Material points of @a domain. Throws InputError when the material is unbounded or empty.
 openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize);
+
+/// materialPoints(D at level k + 1, @a voxelize) from @a points = materialPoints(D at level k,
+/// any voxelization), without the grid: coarse point c is level k's point 2c, so the finer
+/// set, subsampled, is the coarser. The same points; tiles and leaves may differ.
+openvdb::MaskTree::Ptr coarserMaterialPoints(const openvdb::MaskTree& points, Voxelize voxelize);
 
 /// The material points with a non-material face neighbour (leaf voxels only). Every sign-change
 /// edge starts at one of them, and every cell with mixed corners has one as a corner.

@@ -29,19 +29,23 @@ struct SignTestFailure {
     Coord first{std::numeric_limits<int>::max()}; ///< smallest failing midpoint (level-k coords)
 };
 
-/// Midpoints of level k+1's edges, faces and cubes whose sign no corner of their coarse
-/// element shares. Such a midpoint differs from a corner one step away along each odd axis, so
-/// a sign change lies between them: within one voxel of a surface point. So the leaves of
-/// @a surface and their neighbours hold every failure; they are scanned a z row at a time on
-/// the points' mask bytes, each midpoint once.
-SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTree& surface)
+/// The origins of the leaves of @a points that hold both material and non-material points.
+std::vector<Coord> mixedLeaves(const openvdb::MaskTree& points)
 {
     std::vector<Coord> origins;
-    for (auto it = surface.cbeginLeaf(); it; ++it)
-        for (int n = 0; n < 27; ++n)
-            origins.push_back(it->origin().offsetBy(8 * (n / 9 - 1), 8 * ((n / 3) % 3 - 1), 8 * (n % 3 - 1)));
-    std::sort(origins.begin(), origins.end());
-    origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+    for (auto it = points.cbeginLeaf(); it; ++it)
+        if (!it->isValueMaskOn() && !it->isValueMaskOff()) origins.push_back(it->origin());
+    return origins;
+}
+
+/// Midpoints of level k+1's edges, faces and cubes whose sign no corner of their coarse
+/// element shares. A midpoint's corner one step back along each odd axis lies in the
+/// midpoint's own leaf (its odd coordinates are 1, 3, 5 or 7 there), so only leaves holding
+/// both signs hold failures (never tiles); they are scanned a z row at a time on the points'
+/// mask bytes, each midpoint once.
+SignTestFailure signTest(const openvdb::MaskTree& points)
+{
+    const std::vector<Coord> origins = mixedLeaves(points);
     // Row bit k is z = k - 1 (LeafBlock::zRow); the leaf's own z = 0..7 by parity of z.
     constexpr unsigned kEvenZ = 0x0AAu, kOddZ = 0x154u;
     auto reduce = [&](const tbb::blocked_range<size_t>& r, SignTestFailure f) {
@@ -49,9 +53,13 @@ SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTre
         LeafBlock<openvdb::MaskTree> block;
         for (size_t n = r.begin(); n != r.end(); ++n) {
             block.read(acc, origins[n]);
+            unsigned rows[10][10]; // zRow(x, y) for x, y in -1..8, each read once
+            for (int x = -1; x < 9; ++x)
+                for (int y = -1; y < 9; ++y) rows[x + 1][y + 1] = block.zRow(x, y);
+            auto zRow = [&](int x, int y) { return rows[x + 1][y + 1]; };
             for (int x = 0; x < 8; ++x)
                 for (int y = 0; y < 8; ++y) {
-                    const unsigned sign = block.zRow(x, y);
+                    const unsigned sign = zRow(x, y);
                     const bool px = x & 1, py = y & 1;
                     unsigned failing = 0;
                     for (int pz = 0; pz < 2; ++pz) {
@@ -59,7 +67,7 @@ SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTre
                         unsigned shared = 0;
                         for (int sx = px ? -1 : 0; sx <= (px ? 1 : 0); sx += 2)
                             for (int sy = py ? -1 : 0; sy <= (py ? 1 : 0); sy += 2) {
-                                const unsigned row = block.zRow(x + sx, y + sy);
+                                const unsigned row = zRow(x + sx, y + sy);
                                 if (pz) shared |= ~((row >> 1) ^ sign) | ~((row << 1) ^ sign);
                                 else shared |= ~(row ^ sign);
                             }
@@ -87,27 +95,27 @@ SignTestFailure signTest(const openvdb::MaskTree& points, const openvdb::MaskTre
 LevelChoice coarsestSameTopology(const Volume& volume, const ContourOptions& options, bool hexMesh,
                                  int maxLevel, int& extent)
 {
-    auto pointsAt = [&](int level) {
-        ContourOptions o = options;
-        o.level = level;
-        return materialPoints(makeDomain(volume, o, hexMesh), Voxelize::Boundary);
-    };
+    ContourOptions o = options;
+    o.level = 0;
     // Each level's points serve twice: as the coarser of one pair, then the finer of the next.
-    openvdb::MaskTree::Ptr points = pointsAt(0);
+    openvdb::MaskTree::Ptr points = materialPoints(makeDomain(volume, o, hexMesh), Voxelize::None);
     openvdb::CoordBBox box;
     points->evalActiveVoxelBoundingBox(box);
     extent = box.empty() ? 0 : box.dim()[box.minExtent()];
     for (int k = 0; k < maxLevel; ++k) {
-        openvdb::MaskTree::Ptr coarser = pointsAt(k + 1);
+        // Level k + 1's points are level k's at even coordinates (the domain's test is the
+        // same at every level; only its level range can fail where level 0's did not).
+        o.level = k + 1;
+        if (o.level > 12) makeDomain(volume, o, hexMesh);
+        openvdb::MaskTree::Ptr coarser = coarserMaterialPoints(*points, Voxelize::None);
         std::ostringstream why;
         // The coarser level must still hold some material point (else its mesh is empty).
         if (coarser->empty()) {
             why << "level " << k + 1 << " has no material point";
             return LevelChoice{k, why.str()};
         }
-        const SignTestFailure f = signTest(*points, *surfacePoints(*points));
+        const SignTestFailure f = signTest(*points);
         if (f.count > 0) {
-            ContourOptions o = options;
             o.level = k;
             const Domain domain = makeDomain(volume, o, hexMesh);
             const Vec3 at = domain.indexToWorld(fine(f.first, domain.stride).asVec3d());
