@@ -45,6 +45,8 @@ function(vdbmesh_stage name)
   target_include_directories(vdbmesh_${name} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}> $<INSTALL_INTERFACE:include>)
   target_link_libraries(vdbmesh_${name} PUBLIC ${ARGN})
+  # Calls inside a stage bind locally (no PLT calls between its own inline helpers).
+  target_compile_options(vdbmesh_${name} PRIVATE -fno-semantic-interposition)
   set(VDBMESH_STAGES ${VDBMESH_STAGES} vdbmesh_${name} PARENT_SCOPE)
   set(itk_sources_${name} ${itk_sources} PARENT_SCOPE)
 endfunction()
