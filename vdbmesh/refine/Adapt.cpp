@@ -81,6 +81,113 @@ std::vector<char> boundaryVertices(size_t n, const std::vector<Quad>& quads)
     return b;
 }
 
+/// The leaf-aligned 8^3 blocks of a float tree around the voxels [a, b], one more block on
+/// each side: each block is a leaf, read from its buffer (not voxel by voxel through an
+/// accessor), or lies inside one tile and has a single value.
+class TreeBlocks {
+public:
+    using Leaf = openvdb::FloatTree::LeafNodeType;
+
+    TreeBlocks(const openvdb::FloatGrid::ConstAccessor& acc, const openvdb::Coord& a, const openvdb::Coord& b)
+        : first_(blockOf(a).offsetBy(-1)), count_(blockOf(b) - first_ + openvdb::Coord(2))
+    {
+        blocks_.resize(size_t(count_.x()) * size_t(count_.y()) * size_t(count_.z()));
+        size_t k = 0;
+        for (int i = 0; i < count_.x(); ++i)
+            for (int j = 0; j < count_.y(); ++j)
+                for (int l = 0; l < count_.z(); ++l, ++k) {
+                    const openvdb::Coord origin = startOf(first_ + openvdb::Coord(i, j, l));
+                    blocks_[k].leaf = acc.probeConstLeaf(origin);
+                    if (!blocks_[k].leaf) blocks_[k].value = acc.getValue(origin);
+                }
+    }
+
+    /// The grid's values over the box at @a origin of extent @a dim, z fastest, into @a out
+    /// (the box lies inside the blocks).
+    void copy(const openvdb::Coord& origin, const openvdb::Coord& dim, float* out) const
+    {
+        const openvdb::Coord last = origin + dim.offsetBy(-1);
+        forEachPart(origin, last, [&](const openvdb::Coord& ijk, const openvdb::Coord& from, const openvdb::Coord& to) {
+            const Block& block = at(ijk);
+            const int run = to.z() - from.z() + 1;
+            for (int x = from.x(); x <= to.x(); ++x)
+                for (int y = from.y(); y <= to.y(); ++y) {
+                    float* dst = out + (size_t(x - origin.x()) * size_t(dim.y()) + size_t(y - origin.y())) *
+                                           size_t(dim.z()) + size_t(from.z() - origin.z());
+                    if (block.leaf) {
+                        const float* src = block.leaf->buffer().data() +
+                                           Leaf::coordToOffset(openvdb::Coord(x, y, from.z()));
+                        std::copy(src, src + run, dst);
+                    } else {
+                        std::fill(dst, dst + run, block.value);
+                    }
+                }
+        });
+    }
+
+    /// Calls @a visit(from, to) with the part of [a, b] in each block where the central
+    /// gradient may be non-zero. A tile block whose six face neighbours are tiles of the same
+    /// value is skipped: every voxel there and its six neighbours hold that value, so the
+    /// differences are exactly zero (NaN for an infinite value), which the caller skips too.
+    template <typename Visit>
+    void forEachBlock(const openvdb::Coord& a, const openvdb::Coord& b, Visit visit) const
+    {
+        forEachPart(a, b, [&](const openvdb::Coord& ijk, const openvdb::Coord& from, const openvdb::Coord& to) {
+            if (!isFlat(ijk)) visit(from, to);
+        });
+    }
+
+private:
+    struct Block {
+        const Leaf* leaf = nullptr;
+        float value = 0.0f; ///< the tile's value when there is no leaf
+    };
+
+    /// The block holding voxel @a ijk (an arithmetic shift: floor division, also below zero).
+    static openvdb::Coord blockOf(const openvdb::Coord& ijk) { return ijk >> Leaf::LOG2DIM; }
+    /// The first voxel of @a block (a product: shifting a negative number left is undefined).
+    static openvdb::Coord startOf(const openvdb::Coord& block)
+    {
+        return openvdb::Coord(block.x() * Leaf::DIM, block.y() * Leaf::DIM, block.z() * Leaf::DIM);
+    }
+
+    const Block& at(const openvdb::Coord& block) const
+    {
+        const openvdb::Coord i = block - first_;
+        return blocks_[(size_t(i.x()) * size_t(count_.y()) + size_t(i.y())) * size_t(count_.z()) + size_t(i.z())];
+    }
+
+    bool isFlat(const openvdb::Coord& block) const
+    {
+        const Block& centre = at(block);
+        if (centre.leaf) return false;
+        static const openvdb::Coord faces[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+        for (const openvdb::Coord& d : faces) {
+            const Block& n = at(block + d);
+            if (n.leaf || !(n.value == centre.value)) return false;
+        }
+        return true;
+    }
+
+    /// Calls @a visit(block, from, to) with the part of the voxels [lo, hi] in each block.
+    template <typename Visit>
+    void forEachPart(const openvdb::Coord& lo, const openvdb::Coord& hi, Visit visit) const
+    {
+        const openvdb::Coord b0 = blockOf(lo), b1 = blockOf(hi);
+        for (int i = b0.x(); i <= b1.x(); ++i)
+            for (int j = b0.y(); j <= b1.y(); ++j)
+                for (int l = b0.z(); l <= b1.z(); ++l) {
+                    const openvdb::Coord start = startOf(openvdb::Coord(i, j, l));
+                    const openvdb::Coord from = openvdb::Coord::maxComponent(lo, start);
+                    const openvdb::Coord to = openvdb::Coord::minComponent(hi, start.offsetBy(Leaf::DIM - 1));
+                    visit(openvdb::Coord(i, j, l), from, to);
+                }
+    }
+
+    openvdb::Coord first_, count_;
+    std::vector<Block> blocks_;
+};
+
 /// The cell array that carries an element field through the passes (removed at the end).
 const char* const kElementErrorArray = "vdbmesh_refine_element_error";
 
@@ -182,7 +289,6 @@ double featureError(const Volume& volume, double iso, const Vec3& point, double 
             }
         }
     }
-    double worst = 0.0;
     const openvdb::Coord a = openvdb::Coord::ceil(lo), b = openvdb::Coord::floor(hi);
     // The fine values of the cell and a one-voxel border, read once (each voxel's gradient
     // would read six neighbours again), z fastest as in OpenVDB's leaves.
@@ -191,30 +297,61 @@ double featureError(const Volume& volume, double iso, const Vec3& point, double 
     thread_local std::vector<float> values;
     values.resize(size_t(dim.x()) * size_t(dim.y()) * size_t(dim.z()));
     const size_t sy = size_t(dim.z()), sx = size_t(dim.y()) * sy;
-    {
-        size_t k = 0;
-        for (int x = 0; x < dim.x(); ++x)
-            for (int y = 0; y < dim.y(); ++y)
-                for (int z = 0; z < dim.z(); ++z) values[k++] = acc.getValue(origin.offsetBy(x, y, z));
-    }
-    for (int z = a.z(); z <= b.z(); ++z)
-        for (int y = a.y(); y <= b.y(); ++y)
-            for (int x = a.x(); x <= b.x(); ++x) {
-                const size_t k = size_t(x - origin.x()) * sx + size_t(y - origin.y()) * sy + size_t(z - origin.z());
-                const double f = values[k];
-                const double gx = 0.5 * (double(values[k + sx]) - double(values[k - sx]));
-                const double gy = 0.5 * (double(values[k + sy]) - double(values[k - sy]));
-                const double gz = 0.5 * (double(values[k + 1]) - double(values[k - 1]));
-                const double g = std::sqrt(gx * gx + gy * gy + gz * gz);
-                if (!(g > 1e-12) || std::abs(f - iso) > 2.0 * g) continue; // only near the surface
-                const double u = (x - lo.x()) / (hi.x() - lo.x()), v = (y - lo.y()) / (hi.y() - lo.y()),
-                             w = (z - lo.z()) / (hi.z() - lo.z());
-                const double t = (1 - w) * ((1 - v) * ((1 - u) * corner[0] + u * corner[1]) +
-                                            v * ((1 - u) * corner[2] + u * corner[3])) +
-                                 w * ((1 - v) * ((1 - u) * corner[4] + u * corner[5]) +
-                                      v * ((1 - u) * corner[6] + u * corner[7]));
-                worst = std::max(worst, std::abs(f - t) / g);
+    const TreeBlocks blocks(acc, a, b);
+    blocks.copy(origin, dim, values.data());
+    const float* const value = values.data();
+    // The voxels' cell coordinates per axis, computed once (the same divisions per voxel).
+    thread_local std::vector<double> cellU, cellV, cellW;
+    auto cellCoords = [](std::vector<double>& out, int first, int last, double l, double h) {
+        out.resize(size_t(last - first + 1));
+        for (int i = first; i <= last; ++i) out[size_t(i - first)] = (i - l) / (h - l);
+    };
+    cellCoords(cellU, a.x(), b.x(), lo.x(), hi.x());
+    cellCoords(cellV, a.y(), b.y(), lo.y(), hi.y());
+    cellCoords(cellW, a.z(), b.z(), lo.z(), hi.z());
+    double worst = 0.0;
+    // Voxel by voxel within each block; the max does not depend on the order.
+    blocks.forEachBlock(a, b, [&](const openvdb::Coord& from, const openvdb::Coord& to) {
+        double blockWorst = worst; // a local the compiler keeps in a register
+        const int n = to.z() - from.z() + 1;
+        for (int x = from.x(); x <= to.x(); ++x)
+            for (int y = from.y(); y <= to.y(); ++y) {
+                const size_t k0 =
+                    size_t(x - origin.x()) * sx + size_t(y - origin.y()) * sy + size_t(from.z() - origin.z());
+                // A row along z first, without branches so that the compiler vectorises it:
+                // each voxel's squared gradient and distance to the isovalue.
+                double g2[TreeBlocks::Leaf::DIM], d[TreeBlocks::Leaf::DIM];
+                // Locals, not captures, so that the vectoriser sees they do not change.
+                const float *row = value + k0, *x0 = row - sx, *x1 = row + sx, *y0 = row - sy, *y1 = row + sy;
+                const double level = iso;
+                for (int i = 0; i < n; ++i) {
+                    const double f = row[i];
+                    const double gx = 0.5 * (double(x1[i]) - double(x0[i]));
+                    const double gy = 0.5 * (double(y1[i]) - double(y0[i]));
+                    const double gz = 0.5 * (double(row[i + 1]) - double(row[i - 1]));
+                    g2[i] = gx * gx + gy * gy + gz * gz;
+                    d[i] = std::abs(f - level);
+                }
+                for (int i = 0; i < n; ++i) {
+                    // Most voxels are far from the surface: d^2 > 4.0000001 g2 means d > 2 sqrt(g2)
+                    // beyond any rounding, so the exact test below skips them too (a g2 so small
+                    // that the product loses precision fails g > 1e-12 there; NaN fails here).
+                    // This saves their square root.
+                    if (d[i] * d[i] > 4.0000001 * g2[i]) continue;
+                    const double g = std::sqrt(g2[i]);
+                    if (!(g > 1e-12) || d[i] > 2.0 * g) continue; // only near the surface
+                    const double f = value[k0 + size_t(i)];
+                    const double u = cellU[size_t(x - a.x())], v = cellV[size_t(y - a.y())],
+                                 w = cellW[size_t(from.z() + i - a.z())];
+                    const double t = (1 - w) * ((1 - v) * ((1 - u) * corner[0] + u * corner[1]) +
+                                                v * ((1 - u) * corner[2] + u * corner[3])) +
+                                     w * ((1 - v) * ((1 - u) * corner[4] + u * corner[5]) +
+                                          v * ((1 - u) * corner[6] + u * corner[7]));
+                    blockWorst = std::max(blockWorst, std::abs(f - t) / g);
+                }
             }
+        worst = blockWorst;
+    });
     return worst;
 }
 
