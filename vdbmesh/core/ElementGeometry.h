@@ -23,6 +23,24 @@ constexpr std::array<std::array<int, 2>, 12> kHexEdges{{
 
 inline double tripleProduct(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); }
 
+/// The centre principal axes of a hex (Verdict's "efg" vectors), each 4x the mean edge vector
+/// in its direction, from its eight points @a x (anything indexable by corner).
+template <typename Points>
+std::array<Vec3, 3> hexCentreAxes(const Points& x)
+{
+    return {{(x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
+             (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
+             (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3])}};
+}
+
+/// Edge vectors of hex corner @a i in kHexCornerNeighbours order.
+template <typename Points>
+std::array<Vec3, 3> hexCornerEdges(const Points& x, int i)
+{
+    const auto& n = kHexCornerNeighbours[i];
+    return {{x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i]}};
+}
+
 /// Smallest scaled corner Jacobian (edge vectors normalized) of a hex; <= 0 means inverted.
 template <typename PointAt>
 double hexMinScaledCornerJacobian(const Hex& hex, PointAt&& pointAt)
@@ -47,11 +65,10 @@ double hexMinScaledCornerJacobian(const Hex& hex, PointAt&& pointAt)
 template <typename PointAt>
 double hexCenterScaledJacobian(const Hex& h, PointAt&& p)
 {
-    const Vec3 a = (p(h[1]) + p(h[2]) + p(h[5]) + p(h[6])) - (p(h[0]) + p(h[3]) + p(h[4]) + p(h[7]));
-    const Vec3 b = (p(h[2]) + p(h[3]) + p(h[6]) + p(h[7])) - (p(h[0]) + p(h[1]) + p(h[4]) + p(h[5]));
-    const Vec3 c = (p(h[4]) + p(h[5]) + p(h[6]) + p(h[7])) - (p(h[0]) + p(h[1]) + p(h[2]) + p(h[3]));
-    const double lengths = a.length() * b.length() * c.length();
-    return lengths > 0 ? tripleProduct(a, b, c) / lengths : -1.0;
+    const Vec3 x[8] = {p(h[0]), p(h[1]), p(h[2]), p(h[3]), p(h[4]), p(h[5]), p(h[6]), p(h[7])};
+    const auto axes = hexCentreAxes(x);
+    const double lengths = axes[0].length() * axes[1].length() * axes[2].length();
+    return lengths > 0 ? tripleProduct(axes[0], axes[1], axes[2]) / lengths : -1.0;
 }
 
 /// Smallest scaled corner area of a quad, signed by the direction @a normal; <= 0 means inverted.

@@ -54,21 +54,6 @@ double quadOddyNumerator(const Vec3& a, const Vec3& b)
     return 0.5 * ((g11 - g22) * (g11 - g22) + 4.0 * g12 * g12);
 }
 
-/// The centre principal axes of a hex (Verdict's "efg" vectors), each 4x the mean edge
-/// vector in its direction.
-std::array<Vec3, 3> hexCentreAxes(const std::array<Vec3, 8>& x)
-{
-    return {{(x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
-             (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
-             (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3])}};
-}
-
-/// Edge vectors of hex corner @a i in kHexCornerNeighbours order.
-std::array<Vec3, 3> hexCornerEdges(const std::array<Vec3, 8>& x, int i)
-{
-    const auto& n = kHexCornerNeighbours[i];
-    return {{x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i]}};
-}
 
 /// Verdict's quad centre normal: the normalized cross product of the principal axes, which
 /// is the normalized cross product of the diagonals. Zero for a quad with parallel diagonals.

@@ -53,15 +53,14 @@ struct HexModel {
         const Hex& h = (*hexes)[e];
         Vec3 x[8];
         for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
-        if (centre)
-            scoreHexPoint((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
-                          (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
-                          (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p, ev,
-                          inverted);
+        if (centre) {
+            const auto axes = hexCentreAxes(x);
+            scoreHexPoint(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, ev, inverted);
+        }
         for (int i = 0; i < 8; ++i) {
             if (!(corners >> i & 1u)) continue;
-            const auto& n = kHexCornerNeighbours[i];
-            scoreHexPoint(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, ev, inverted);
+            const auto edges = hexCornerEdges(x, i);
+            scoreHexPoint(edges[0], edges[1], edges[2], 1.0, true, p, ev, inverted);
         }
     }
 
@@ -78,21 +77,20 @@ struct HexModel {
         for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
         Vec3 d[3];
         // The centre's axes are sums of opposite faces: corner m counts + on the far ones.
-        hexPointEnergyGradient((x[1] + x[2] + x[5] + x[6]) - (x[0] + x[3] + x[4] + x[7]),
-                               (x[2] + x[3] + x[6] + x[7]) - (x[0] + x[1] + x[4] + x[5]),
-                               (x[4] + x[5] + x[6] + x[7]) - (x[0] + x[1] + x[2] + x[3]), 1.0 / 64.0, false, p,
-                               0x7u, d);
+        const auto axes = hexCentreAxes(x);
+        hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
         const bool far[3] = {m == 1 || m == 2 || m == 5 || m == 6, m == 2 || m == 3 || m == 6 || m == 7, m >= 4};
         Vec3 g(0.0);
         for (int k = 0; k < 3; ++k) g += far[k] ? d[k] : -d[k];
         // Corner m moves all three of its axes; each edge neighbour, the one axis toward m.
-        const auto& own = kHexCornerNeighbours[m];
-        hexPointEnergyGradient(x[own[0]] - x[m], x[own[1]] - x[m], x[own[2]] - x[m], 1.0, true, p, 0x7u, d);
+        const auto own = hexCornerEdges(x, m);
+        hexPointEnergyGradient(own[0], own[1], own[2], 1.0, true, p, 0x7u, d);
         g -= d[0] + d[1] + d[2];
-        for (int i : own) {
+        for (int i : kHexCornerNeighbours[m]) {
             const auto& n = kHexCornerNeighbours[i];
             const int k = n[0] == m ? 0 : n[1] == m ? 1 : 2;
-            hexPointEnergyGradient(x[n[0]] - x[i], x[n[1]] - x[i], x[n[2]] - x[i], 1.0, true, p, 1u << k, d);
+            const auto edges = hexCornerEdges(x, i);
+            hexPointEnergyGradient(edges[0], edges[1], edges[2], 1.0, true, p, 1u << k, d);
             g += d[k];
         }
         return g;

@@ -635,7 +635,7 @@ private:
     }
 
     /// The energy's gradient at @a x (its value there @a energy): exact where the model gives
-    /// it, else forward differences of step @a delta.
+    /// it, else forward differences of step @a delta (unused for exact models).
     Vec3 gradientAt(const Neighbourhood& hood, Index v, const Vec3& x, const ScoreParams& params, double delta,
                     double energy) const
     {
@@ -847,12 +847,15 @@ private:
             }
         }
 
-        // The difference step follows the shortest edge too: a thin buffer hex changes on the
-        // scale of its thickness, far below the mean edge.
-        double shortest = h;
-        for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u)
-            shortest = std::min(shortest, (mPoints[*u] - x).length());
-        const double delta = std::max(1e-4 * std::min(h, 10.0 * shortest), 1e-9 * h);
+        // The difference step (models without exact gradients) follows the shortest edge too: a
+        // thin buffer hex changes on the scale of its thickness, far below the mean edge.
+        double delta = 0;
+        if constexpr (!Model::kExactGradient) {
+            double shortest = h;
+            for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u)
+                shortest = std::min(shortest, (mPoints[*u] - x).length());
+            delta = std::max(1e-4 * std::min(h, 10.0 * shortest), 1e-9 * h);
+        }
         moved = descend(hood, v, mode, params, h, delta, x, state) || moved;
         if (!moved && mode == Mode::Worst && state.minScaled < mOptions.featureFloor)
             moved = patternSearch(hood, v, h, params, x, state);
