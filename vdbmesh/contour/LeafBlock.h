@@ -12,6 +12,16 @@
 namespace vdbmesh {
 namespace contour {
 
+/// The internal nodes of @a TreeT whose children are leaves.
+template <typename TreeT> using LowerNodeOf = typename TreeT::RootNodeType::ChildNodeType::ChildNodeType;
+
+/// The leaf at table offset @a n of such a node, or null (a tile there).
+template <typename NodeT>
+const typename NodeT::ChildNodeType* leafChildAt(const NodeT& node, openvdb::Index n)
+{
+    return node.isChildMaskOn(n) ? node.getTable()[n].getChild() : nullptr;
+}
+
 /// The 3x3x3 leaves around the leaf holding @a origin of a tree with 8^3 leaves; reads any voxel
 /// whose leaf-local coordinates (relative to the block's origin) lie in [-8, 15].
 template <typename TreeT>
@@ -20,7 +30,7 @@ public:
     using LeafT = typename TreeT::LeafNodeType;
     using ValueT = typename TreeT::ValueType;
     /// The internal nodes whose children are leaves.
-    using LowerNodeT = typename TreeT::RootNodeType::ChildNodeType::ChildNodeType;
+    using LowerNodeT = LowerNodeOf<TreeT>;
     static_assert(LeafT::DIM == 8, "LeafBlock assumes 8^3 leaves");
     /// Mask leaves have no value buffer to point into.
     static constexpr bool kMask = std::is_same<ValueT, bool>::value;
@@ -41,7 +51,7 @@ public:
                                 ((o.z() & ~(LowerNodeT::DIM - 1)) == nodeOrigin.z());
             if (inNode) {
                 const openvdb::Index n = LowerNodeT::coordToOffset(o);
-                mLeaf[s] = node->isChildMaskOn(n) ? node->getTable()[n].getChild() : nullptr;
+                mLeaf[s] = leafChildAt(*node, n);
                 if (!mLeaf[s]) {
                     mTileOn[s] = node->isValueMaskOn(n);
                     mTile[s] = node->getTable()[n].getValue();

@@ -179,7 +179,7 @@ bool allOn(const openvdb::util::NodeMask<3>& mask, const openvdb::util::NodeMask
 void voxelizeTileBorders(openvdb::MaskTree& points)
 {
     using MaskLeaf = openvdb::MaskTree::LeafNodeType;
-    using LowerNode = openvdb::MaskTree::RootNodeType::ChildNodeType::ChildNodeType;
+    using LowerNode = LowerNodeOf<openvdb::MaskTree>;
     struct Tile {
         CoordBBox box;
         int depth; ///< tree depth holding the tile (root 0): smaller is larger
@@ -212,8 +212,8 @@ void voxelizeTileBorders(openvdb::MaskTree& points)
                 if (node && nodeBox.isInside(side.min())) {
                     // A leaf (deeper than the tile: scanned) or a tile of the tile's own size.
                     const openvdb::Index n = LowerNode::coordToOffset(side.min());
-                    if (node->isChildMaskOn(n)) leaf = node->getTable()[n].getChild();
-                    else if (node->isValueMaskOn(n)) continue;
+                    leaf = leafChildAt(*node, n);
+                    if (!leaf && node->isValueMaskOn(n)) continue;
                 } else {
                     const int depth = acc.getValueDepth(side.min());
                     if (depth >= 0 && depth <= t.depth && acc.isValueOn(side.min())) continue;
@@ -523,7 +523,7 @@ size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain, openvdb
 
 namespace {
 
-using LowerMaskNode = openvdb::MaskTree::RootNodeType::ChildNodeType::ChildNodeType;
+using LowerMaskNode = LowerNodeOf<openvdb::MaskTree>;
 
 /// What one lowest internal node of a finer set gives the coarser one (see
 /// coarserMaterialPoints): leaves, and the origins of leaf-sized tiles.
@@ -548,7 +548,7 @@ CoarserPart coarserPart(const LowerMaskNode& node)
                                                       8 * (2 * group.y() + ((o >> 1) & 1)),
                                                       8 * (2 * group.z() + (o & 1)));
             const openvdb::Index n = LowerMaskNode::coordToOffset(slot);
-            child[o] = node.isChildMaskOn(n) ? node.getTable()[n].getChild() : nullptr;
+            child[o] = leafChildAt(node, n);
             tileOn[o] = !child[o] && node.isValueMaskOn(n);
             anyChild |= child[o] != nullptr;
             allOn &= tileOn[o];
