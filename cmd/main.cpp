@@ -7,6 +7,7 @@
 #include "Tool.h"
 
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/HeapTuning.h"
 
 #include <openvdb/openvdb.h>
 
@@ -33,6 +34,7 @@ int fail(vdbmesh::cli::Tool* tool, const std::string& kind, const char* what, in
 int main(int argc, char** argv)
 {
     using namespace vdbmesh::cli;
+    vdbmesh::keepFreedHeapMapped();
     std::unique_ptr<Tool> tool;
     try {
         const std::vector<std::string> args(argv + 1, argv + argc);

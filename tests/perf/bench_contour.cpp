@@ -2,6 +2,7 @@
 // same process, with 1 and with all threads. Prints elements, seconds, elements per second and
 // the ratios. Usage: bench_contour [radius_in_voxels ...]   (default 100 200)
 #include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/core/HeapTuning.h"
 #include "vdbmesh/inputs/Samples.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
@@ -61,6 +62,7 @@ void printStages(const std::function<void(ContourReport&)>& run)
 int main(int argc, char** argv)
 {
     openvdb::initialize();
+    keepFreedHeapMapped(); // as the command tool does (volumeToMesh gains from it too)
     std::vector<double> radii;
     for (int i = 1; i < argc; ++i) radii.push_back(std::atof(argv[i]));
     if (radii.empty()) radii = {100, 200};

@@ -7,6 +7,7 @@
 // tree; dim: voxels along its longest axis, default 128).
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/HeapTuning.h"
 #include "vdbmesh/inputs/ReadVolume.h"
 #include "vdbmesh/inputs/Samples.h"
 #include "vdbmesh/refine/Adapt.h"
@@ -66,6 +67,7 @@ Cell measure(const Volume& volume, ContourOptions options, const RefineCriteria&
 int main(int argc, char** argv)
 {
     openvdb::initialize();
+    vdbmesh::keepFreedHeapMapped(); // as the command tool does
     RefineCriteria criteria;
     criteria.kind = RefineCriteria::Kind::Feature;
     criteria.eps = 0.4;

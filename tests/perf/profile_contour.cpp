@@ -2,6 +2,7 @@
 // (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the per-stage times of the last run.
 // Usage: profile_contour quad|hex [level=0] [radius=200] [repeats=3] [threads=all]
 #include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/core/HeapTuning.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -23,6 +24,7 @@ using namespace vdbmesh;
 int main(int argc, char** argv)
 {
     openvdb::initialize();
+    keepFreedHeapMapped(); // as the command tool does (volumeToMesh gains from it too)
     const std::string kind = argc > 1 ? argv[1] : "quad";
     ContourOptions options;
     options.level = argc > 2 ? std::atoi(argv[2]) : 0;

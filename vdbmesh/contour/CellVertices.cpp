@@ -70,6 +70,11 @@ struct ClassifyCells {
     }
 };
 
+/// Corner i of the unit cell, (i & 1, (i >> 1) & 1, (i >> 2) & 1), as a point: read, not rebuilt
+/// from the bits for every crossing.
+const Vec3 kCornerPoints[8] = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0),
+                               Vec3(0, 0, 1), Vec3(1, 0, 1), Vec3(0, 1, 1), Vec3(1, 1, 1)};
+
 /// The bounding functions g_j at the eight corners of a stride-1 cell, read once; edge crossings
 /// and normals (the gradient of the cell's trilinear interpolant) come from them.
 struct CornerSamples {
@@ -111,8 +116,8 @@ struct CornerSamples {
         const double a = g[term][from], b = g[term][to];
         // A point added by the repair (a >= 0): the surface passes halfway.
         const double t = !(a < 0.0) ? 0.5 : !(b < 0.0) ? a / (a - b) : 1.0;
-        const Vec3 pa(from & 1, (from >> 1) & 1, (from >> 2) & 1), pb(to & 1, (to >> 1) & 1, (to >> 2) & 1);
-        const Vec3 local = pa + (pb - pa) * t;
+        const Vec3& pa = kCornerPoints[from];
+        const Vec3 local = pa + (kCornerPoints[to] - pa) * t;
         at = cellSpace ? local : c.asVec3d() + local;
         const Domain& d = sampler->domain();
         if (d.terms[term].kind == Term::Kind::Grid) {
@@ -220,7 +225,7 @@ struct PlaceVertices {
             // As normal.length() > 1e-12 then normal.normalize(), with one square root.
             double length = normal.length();
             if (!(length > 1e-12)) {
-                normal = cellSpace ? corner(Coord(0), to).asVec3d() - corner(Coord(0), from).asVec3d()
+                normal = cellSpace ? kCornerPoints[to] - kCornerPoints[from]
                                    : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
                                          domain->indexToWorld(fine(corner(c, from), s).asVec3d());
                 length = normal.length();
