@@ -42,6 +42,31 @@ void perLeafInOrder(const openvdb::MaskTree& points, MakeState makeState, Count 
 
 const Coord kAxis[3] = {Coord(1, 0, 0), Coord(0, 1, 0), Coord(0, 0, 1)};
 
+/// For the edge from point p to its neighbour in direction d (+x, -x, +y, -y, +z, -z) along
+/// axis a, the four cells around it, counter-clockwise seen from +a, as offsets from p: with
+/// e0 the edge's lower end (p, or the neighbour for a negative d) and b, c the next axes,
+/// e0 - b - c, e0 - c, e0, e0 - b. Worked out once instead of per quad.
+struct CellsAroundEdge {
+    int offset[6][4][3];
+    CellsAroundEdge()
+    {
+        for (int d = 0; d < 6; ++d) {
+            const int a = d / 2, b = (a + 1) % 3, c = (a + 2) % 3;
+            int e0[3] = {0, 0, 0};
+            if (d & 1) e0[a] = -1;
+            for (int k = 0; k < 4; ++k)
+                for (int i = 0; i < 3; ++i) offset[d][k][i] = e0[i];
+            offset[d][0][b] -= 1;
+            offset[d][0][c] -= 1;
+            offset[d][1][c] -= 1;
+            offset[d][3][b] -= 1;
+        }
+    }
+    const int (&operator[](int d) const)[4][3] { return offset[d]; }
+};
+
+const CellsAroundEdge kCellsAroundEdge;
+
 /// Per surface point row (x, y) of a leaf, the points whose neighbour in direction d
 /// (+x, -x, +y, -y, +z, -z) is not material: bit z of out[d].
 void openSides(const LeafBlock<openvdb::MaskTree>& points, unsigned surface, int x, int y, unsigned out[6])
@@ -107,21 +132,22 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
                 openSides(st->pointBlock, row, x, y, open);
                 for (; row; row &= row - 1) {
                     const int z = __builtin_ctz(row);
-                    const Coord p = leaf.origin().offsetBy(x, y, z);
                     for (int d = 0; d < 6; ++d) {
                         if (!(open[d] >> z & 1u)) continue;
-                        const int a = d / 2;
                         const bool negative = d & 1;
-                        const Coord outside = p + (negative ? -kAxis[a] : kAxis[a]);
-                        // The four cells around edge p-outside, counter-clockwise seen from +a.
-                        const Coord e0 = negative ? outside : p;
-                        const Coord b = kAxis[(a + 1) % 3], c = kAxis[(a + 2) % 3];
-                        const Coord around[4] = {e0 - b - c, e0 - c, e0, e0 - b};
                         Quad quad;
-                        for (int k = 0; k < 4; ++k) quad[k] = st->cellBlock.value(around[k]);
+                        for (int k = 0; k < 4; ++k) {
+                            const int* o = kCellsAroundEdge[d][k];
+                            quad[k] = st->cellBlock.value(x + o[0], y + o[1], z + o[2]);
+                        }
                         if (negative != domain.mirrored) std::swap(quad[1], quad[3]);
                         out.quads[q] = quad;
-                        out.tags[q] = oneTerm ? 0 : std::max(0, st->sampler.violated(fine(outside, domain.stride)));
+                        if (oneTerm) {
+                            out.tags[q] = 0;
+                        } else {
+                            const Coord outside = leaf.origin().offsetBy(x, y, z) + (negative ? -kAxis[d / 2] : kAxis[d / 2]);
+                            out.tags[q] = std::max(0, st->sampler.violated(fine(outside, domain.stride)));
+                        }
                         out.side[q] = static_cast<unsigned char>(d);
                         ++q;
                     }

@@ -99,7 +99,7 @@ inline bool quadCornerFails(double q, double aa, double bb, double threshold)
     // within a few rounding errors, so outside a 1e-9 relative band around the threshold the
     // squared comparison decides as the exact value would (normal-range magnitudes only).
     const double p = aa * bb, qq = q * q;
-    if (p > 1e-200 && p < 1e200 && qq > 1e-200 && qq < 1e200) {
+    if ((p > 1e-200) & (p < 1e200) & (qq > 1e-200) & (qq < 1e200)) {
         const double bound = p * (threshold * threshold);
         if (qq > bound * (1 + 1e-9)) return false;
         if (qq < bound * (1 - 1e-9)) return true;
@@ -120,14 +120,28 @@ bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, d
     const Vec3 p[4] = {pointAt(quad[0]), pointAt(quad[1]), pointAt(quad[2]), pointAt(quad[3])};
     // Corner c's vectors are edge c and minus edge c - 1. Rounding is symmetric, so x - y is
     // exactly -(y - x) and a x (-e) exactly e x a: every value below has the bits of its
-    // counterpart in quadMinScaledCornerArea, from four edges instead of eight vectors.
-    const Vec3 edge[4] = {p[1] - p[0], p[2] - p[1], p[3] - p[2], p[0] - p[3]};
-    const double squared[4] = {edge[0].lengthSqr(), edge[1].lengthSqr(), edge[2].lengthSqr(), edge[3].lengthSqr()};
+    // counterpart in quadMinScaledCornerArea, from four edges instead of eight vectors. The
+    // edges are kept by coordinate and the four corners worked out before any test (Vec3's
+    // own cross and dot, spelled out in their order of operations), which the compiler keeps
+    // in registers and pairs: this test runs on every boundary quad, twice.
+    double ex[4], ey[4], ez[4], squared[4], q[4];
+    for (int c = 0; c < 4; ++c) {
+        const Vec3& a = p[c];
+        const Vec3& b = p[(c + 1) % 4];
+        ex[c] = b.x() - a.x();
+        ey[c] = b.y() - a.y();
+        ez[c] = b.z() - a.z();
+        squared[c] = ex[c] * ex[c] + ey[c] * ey[c] + ez[c] * ez[c];
+    }
     for (int c = 0; c < 4; ++c) {
         const int before = (c + 3) % 4;
-        const double q = edge[before].cross(edge[c]).dot(normal);
-        if (detail::quadCornerFails(q, squared[c], squared[before], threshold)) return false;
+        const double cx = ey[before] * ez[c] - ez[before] * ey[c];
+        const double cy = ez[before] * ex[c] - ex[before] * ez[c];
+        const double cz = ex[before] * ey[c] - ey[before] * ex[c];
+        q[c] = cx * normal.x() + cy * normal.y() + cz * normal.z();
     }
+    for (int c = 0; c < 4; ++c)
+        if (detail::quadCornerFails(q[c], squared[c], squared[(c + 3) % 4], threshold)) return false;
     return true;
 }
 
