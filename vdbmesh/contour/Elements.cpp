@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <cstdint>
 #include <memory>
 
 namespace vdbmesh {
@@ -110,7 +111,11 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
                 if (!row) continue;
                 unsigned open[6];
                 openSides(st->pointBlock, row, x, y, open);
-                for (unsigned o : open) n += size_t(__builtin_popcount(o & 0xFFu));
+                // The six bytes counted at once (without a popcount instruction in the baseline
+                // x86-64 target, each count is a library call).
+                uint64_t all = 0;
+                for (int d = 0; d < 6; ++d) all |= uint64_t(open[d] & 0xFFu) << (8 * d);
+                n += size_t(__builtin_popcountll(all));
             }
         return n;
     };
