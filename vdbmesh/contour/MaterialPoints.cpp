@@ -37,6 +37,38 @@ CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
                            floorDiv(fine.max().z(), stride)));
 }
 
+/// The non-child entries (tiles) of internal node @a node as visit(level, box, value), read
+/// straight from its table: their box is only worked out for the caller's @a wanted values.
+template <typename NodeT, typename Wanted, typename Visit>
+void forEachNodeTile(const NodeT& node, Wanted&& wanted, Visit&& visit)
+{
+    const auto* table = node.getTable();
+    for (openvdb::Index n = 0; n < NodeT::NUM_VALUES; ++n) {
+        if (node.isChildMaskOn(n)) continue;
+        const float value = table[n].getValue();
+        if (!wanted(value)) continue;
+        visit(NodeT::LEVEL, CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM), value);
+    }
+}
+
+/// Every tile of @a tree (root, upper and lower internal nodes; active or not) whose value
+/// @a wanted accepts, as visit(level, box, value). A level set's internal nodes are mostly
+/// tiles (32^3 entries in each upper one): the tree-wide value iterator's generic descent cost
+/// ~100 instructions a tile, a table read a few.
+template <typename Wanted, typename Visit>
+void forEachTile(const FloatTree& tree, Wanted&& wanted, Visit&& visit)
+{
+    using Root = FloatTree::RootNodeType;
+    using Upper = Root::ChildNodeType;
+    const Root& root = tree.root();
+    for (auto t = root.cbeginValueAll(); t; ++t)
+        if (wanted(*t)) visit(Root::LEVEL, CoordBBox::createCube(t.getCoord(), Upper::DIM), *t);
+    for (auto upper = root.cbeginChildOn(); upper; ++upper) {
+        forEachNodeTile(*upper, wanted, visit);
+        for (auto lower = upper->cbeginChildOn(); lower; ++lower) forEachNodeTile(*lower, wanted, visit);
+    }
+}
+
 /// Material mask of a fine leaf's values @a data for grid terms only.
 openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* data)
 {
@@ -286,22 +318,36 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
 
         classifyLeafPoints(domain, tree, *points);
 
-        // Tiles: constant regions, material or not as a whole.
-        auto it = tree.cbeginValueAll();
-        it.setMaxDepth(it.getLeafDepth() - 1); // tiles only: the leaves are classified above
+        // Tiles: constant regions, material or not as a whole. Grid terms only here, so a
+        // tile's verdict depends on its value alone: runs of equal values (most tiles hold the
+        // background) are tested once.
         {
             openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*points);
-            for (; it; ++it) {
-                // The tile's value is the grid's at every point it covers.
-                if (sampler.violated(it.getBoundingBox().min(), *it) >= 0) continue;
+            bool known = false, material = false;
+            float last = 0.0f;
+            // The tile's value is the grid's at every point it covers (the position is not
+            // used: grid terms only).
+            auto isMaterial = [&](float value) {
+                if (!known || !(value == last)) {
+                    material = sampler.violated(Coord(0), value) < 0;
+                    last = value;
+                    known = true;
+                }
+                return material;
+            };
+            forEachTile(tree, isMaterial, [&](openvdb::Index level, const CoordBBox& tile, float) {
                 // At stride 1 the coarse box is the tile itself: the mask gets the same tile
                 // (what fill() makes of it), without fill's descent from the root.
-                if (s == 1) acc.addTile(it.getLevel(), it.getCoord(), true, true);
+                if (s == 1) acc.addTile(level, tile.min(), true, true);
                 else {
-                    const CoordBBox box = coarseBoxOf(it.getBoundingBox(), s);
-                    if (!box.empty()) points->fill(box, true, true);
+                    const CoordBBox box = coarseBoxOf(tile, s);
+                    // A tile smaller than the stride holds one coarse point or none: set it
+                    // through the accessor, without fill's descent from the root.
+                    if (box.empty()) return;
+                    if (box.min() == box.max()) acc.setValueOn(box.min(), true);
+                    else points->fill(box, true, true);
                 }
-            }
+            });
         }
         openvdb::tools::pruneInactive(*points); // leaves that hold no material point
     }
