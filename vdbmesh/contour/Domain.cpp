@@ -1,5 +1,7 @@
 #include "vdbmesh/contour/Domain.h"
 
+#include "vdbmesh/contour/LeafBlock.h"
+
 #include "vdbmesh/core/Error.h"
 
 #include <openvdb/tree/LeafManager.h>
@@ -34,19 +36,19 @@ openvdb::CoordBBox materialBoundingBox(const openvdb::FloatGrid& grid, const Ter
     openvdb::CoordBBox box = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, leaves.leafCount()), openvdb::CoordBBox(),
         [&](const tbb::blocked_range<size_t>& r, openvdb::CoordBBox b) {
-            for (size_t n = r.begin(); n != r.end(); ++n)
-                for (auto it = leaves.leaf(n).cbeginValueAll(); it; ++it)
-                    if (inside(*it)) b.expand(it.getCoord());
+            for (size_t n = r.begin(); n != r.end(); ++n) {
+                const auto& leaf = leaves.leaf(n);
+                const float* data = leaf.buffer().data();
+                for (openvdb::Index i = 0; i < leaf.SIZE; ++i)
+                    if (inside(data[i])) b.expand(leaf.offsetToGlobalCoord(i));
+            }
             return b;
         },
         [](openvdb::CoordBBox a, const openvdb::CoordBBox& b) {
             a.expand(b);
             return a;
         });
-    auto it = grid.tree().cbeginValueAll();
-    it.setMaxDepth(it.getLeafDepth() - 1); // tiles only: the leaves were visited above
-    for (; it; ++it)
-        if (inside(*it)) box.expand(it.getBoundingBox());
+    forEachTile(grid.tree(), inside, [&](openvdb::Index, const openvdb::CoordBBox& tile, float) { box.expand(tile); });
     return box;
 }
 

@@ -22,6 +22,40 @@ const typename NodeT::ChildNodeType* leafChildAt(const NodeT& node, openvdb::Ind
     return node.isChildMaskOn(n) ? node.getTable()[n].getChild() : nullptr;
 }
 
+/// The non-child entries (tiles) of internal node @a node as visit(level, box, value), read
+/// straight from its table: their box is only worked out for the values @a wanted accepts.
+template <typename NodeT, typename Wanted, typename Visit>
+void forEachNodeTile(const NodeT& node, Wanted&& wanted, Visit&& visit)
+{
+    const auto* table = node.getTable();
+    for (openvdb::Index n = 0; n < NodeT::NUM_VALUES; ++n) {
+        if (node.isChildMaskOn(n)) continue;
+        const auto value = table[n].getValue();
+        if (!wanted(value)) continue;
+        visit(NodeT::LEVEL, openvdb::CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM),
+              value);
+    }
+}
+
+/// Every tile of @a tree (root, upper and lower internal nodes; active or not) whose value
+/// @a wanted accepts, as visit(level, box, value). A level set's internal nodes are mostly
+/// tiles (32^3 entries in each upper one): the tree-wide value iterator's generic descent cost
+/// ~100 instructions a tile, a table read a few.
+template <typename TreeT, typename Wanted, typename Visit>
+void forEachTile(const TreeT& tree, Wanted&& wanted, Visit&& visit)
+{
+    using Root = typename TreeT::RootNodeType;
+    using Upper = typename Root::ChildNodeType;
+    static_assert(std::is_same<typename Upper::ChildNodeType, LowerNodeOf<TreeT>>::value, "a 4-level tree");
+    const Root& root = tree.root();
+    for (auto t = root.cbeginValueAll(); t; ++t)
+        if (wanted(*t)) visit(Root::LEVEL, openvdb::CoordBBox::createCube(t.getCoord(), Upper::DIM), *t);
+    for (auto upper = root.cbeginChildOn(); upper; ++upper) {
+        forEachNodeTile(*upper, wanted, visit);
+        for (auto lower = upper->cbeginChildOn(); lower; ++lower) forEachNodeTile(*lower, wanted, visit);
+    }
+}
+
 /// The 3x3x3 leaves around the leaf holding @a origin of a tree with 8^3 leaves; reads any voxel
 /// whose leaf-local coordinates (relative to the block's origin) lie in [-8, 15].
 template <typename TreeT>

@@ -37,38 +37,6 @@ CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
                            floorDiv(fine.max().z(), stride)));
 }
 
-/// The non-child entries (tiles) of internal node @a node as visit(level, box, value), read
-/// straight from its table: their box is only worked out for the caller's @a wanted values.
-template <typename NodeT, typename Wanted, typename Visit>
-void forEachNodeTile(const NodeT& node, Wanted&& wanted, Visit&& visit)
-{
-    const auto* table = node.getTable();
-    for (openvdb::Index n = 0; n < NodeT::NUM_VALUES; ++n) {
-        if (node.isChildMaskOn(n)) continue;
-        const float value = table[n].getValue();
-        if (!wanted(value)) continue;
-        visit(NodeT::LEVEL, CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM), value);
-    }
-}
-
-/// Every tile of @a tree (root, upper and lower internal nodes; active or not) whose value
-/// @a wanted accepts, as visit(level, box, value). A level set's internal nodes are mostly
-/// tiles (32^3 entries in each upper one): the tree-wide value iterator's generic descent cost
-/// ~100 instructions a tile, a table read a few.
-template <typename Wanted, typename Visit>
-void forEachTile(const FloatTree& tree, Wanted&& wanted, Visit&& visit)
-{
-    using Root = FloatTree::RootNodeType;
-    using Upper = Root::ChildNodeType;
-    const Root& root = tree.root();
-    for (auto t = root.cbeginValueAll(); t; ++t)
-        if (wanted(*t)) visit(Root::LEVEL, CoordBBox::createCube(t.getCoord(), Upper::DIM), *t);
-    for (auto upper = root.cbeginChildOn(); upper; ++upper) {
-        forEachNodeTile(*upper, wanted, visit);
-        for (auto lower = upper->cbeginChildOn(); lower; ++lower) forEachNodeTile(*lower, wanted, visit);
-    }
-}
-
 /// Material mask of a fine leaf's values @a data for grid terms only.
 openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* data)
 {
