@@ -333,16 +333,6 @@ RefineCriteria refineCriteria(const ParsedAction& a, bool dry)
 
 } // namespace
 
-void Tool::reportAdapt(const AdaptReport& r)
-{
-    std::ostringstream line;
-    line << "refined " << r.passes << " pass(es): " << r.elementsBefore << " -> " << r.elementsAfter
-         << " elements";
-    for (size_t k = 0; k < r.flagged.size(); ++k) line << (k ? ", " : " (flagged ") << r.flagged[k];
-    if (!r.flagged.empty()) line << " vertices)";
-    mNotes.push_back(line.str());
-}
-
 /// "stage times: name 0.123 s, ..." for -verbose.
 static std::string stageTimesLine(const StageTimes& times)
 {
@@ -351,6 +341,21 @@ static std::string stageTimesLine(const StageTimes& times)
     for (size_t k = 0; k < times.stages.size(); ++k)
         line << (k ? ", " : " ") << times.stages[k].first << " " << times.stages[k].second << " s";
     return line.str();
+}
+
+void Tool::reportAdapt(const AdaptReport& r)
+{
+    std::ostringstream line;
+    line << "refined " << r.passes << " pass(es): " << r.elementsBefore << " -> " << r.elementsAfter
+         << " elements";
+    for (size_t k = 0; k < r.flagged.size(); ++k) line << (k ? ", " : " (flagged ") << r.flagged[k];
+    if (!r.flagged.empty()) line << " vertices)";
+    mNotes.push_back(line.str());
+    if (mVerbose && !r.times.stages.empty()) {
+        std::ostringstream total;
+        total << std::fixed << std::setprecision(3) << r.times.total();
+        mNotes.push_back("refinement " + stageTimesLine(r.times) + " (total " + total.str() + " s)");
+    }
 }
 
 void Tool::reportContour(const ContourReport& report)

@@ -230,6 +230,85 @@ TEST(RefineHexes, SameResultWithOneAndTwoThreads)
     EXPECT_TRUE(identical(one, two));
 }
 
+/// The key Refine.h numbers a new vertex of a refined unit block by (kind: edge 0, face 1,
+/// inside 2; then the ends / corners / element; then its place there), worked out from its
+/// position: the block's vertices are the lattice points, new ones lie on sixths.
+std::array<long long, 5> latticeKey(const Vec3& p, int n)
+{
+    const int m = n + 1;
+    auto id = [m](const std::array<int, 3>& c) { return (long long)(c[2] * m + c[1]) * m + c[0]; };
+    std::array<int, 3> lo{}, sixths{};
+    std::vector<int> free; // axes along which p is not on a lattice plane
+    for (int k = 0; k < 3; ++k) {
+        const long long s = std::llround(p[k] * 6.0);
+        lo[k] = int(s / 6);
+        sixths[k] = int(s % 6);
+        if (sixths[k] != 0) free.push_back(k);
+    }
+    if (free.size() == 1) { // on an edge: ends a < b, place from a
+        std::array<int, 3> hi = lo;
+        ++hi[free[0]];
+        return {0, id(lo), id(hi), 0, sixths[free[0]]};
+    }
+    if (free.size() == 2) { // on a face: a the smallest corner, b < c its neighbours
+        const int u = free[0], v = free[1]; // id(lo) is the smallest corner; +u steps 1 or m, +v more
+        std::array<int, 3> cu = lo, cv = lo;
+        ++cu[u];
+        ++cv[v];
+        return {1, id(lo), id(cu), id(cv), 7 * sixths[u] + sixths[v]};
+    }
+    const long long hex = ((long long)lo[2] * n + lo[1]) * n + lo[0];
+    return {2, hex, 0, 0, 49 * sixths[0] + 7 * sixths[1] + sixths[2]};
+}
+
+TEST(RefineHexes, NewVerticesAreNumberedInKeyOrder)
+{
+    // A block large enough for many sort buckets and numbering chunks: the new vertices must
+    // come in the order of their keys (Refine.h), each key once, at 1, 2 and 4 threads.
+    const int n = 20;
+    const HexMesh in = test::unitBlock(n);
+    const std::vector<char> given = randomFlags(in.points.size(), 5, 0.15);
+    HexMesh out[3];
+    const int threads[3] = {1, 2, 4};
+    for (int t = 0; t < 3; ++t) {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, size_t(threads[t]));
+        std::vector<char> f = given;
+        out[t] = refineHexes(in, f, {});
+    }
+    ASSERT_GT(out[0].points.size() - in.points.size(), size_t(1) << 17);
+    for (size_t v = in.points.size() + 1; v < out[0].points.size(); ++v)
+        ASSERT_LT(latticeKey(out[0].points[v - 1], n), latticeKey(out[0].points[v], n)) << "vertex " << v;
+    EXPECT_TRUE(identical(out[0], out[1]));
+    EXPECT_TRUE(identical(out[0], out[2]));
+    expectValid(out[0]);
+    EXPECT_NEAR(test::hexVolume(out[0]), double(n * n * n), 1e-6);
+}
+
+TEST(RefineQuads, SameResultWithOneAndTwoThreadsOnALargeSurface)
+{
+    const HexMesh in = block(40);
+    const QuadMesh surface = boundarySurface(in);
+    const std::vector<char> flags = randomFlags(surface.points.size(), 3, 0.3);
+    QuadMesh one, two;
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 1);
+        one = refineQuads(surface, flags, {});
+    }
+    {
+        tbb::global_control c(tbb::global_control::max_allowed_parallelism, 2);
+        two = refineQuads(surface, flags, {});
+    }
+    ASSERT_GT(one.points.size() - surface.points.size(), size_t(1) << 14); // several chunks
+    EXPECT_EQ(one.quads, two.quads);
+    EXPECT_EQ(one.tags, two.tags);
+    EXPECT_TRUE(one.points == two.points);
+    ASSERT_EQ(one.pointData.size(), two.pointData.size());
+    for (size_t i = 0; i < one.pointData.size(); ++i) EXPECT_EQ(one.pointData[i].values, two.pointData[i].values);
+    const test::SurfaceCheck s = test::checkSurface(one.quads);
+    EXPECT_TRUE(s.manifold) << s.problem;
+    EXPECT_NEAR(test::enclosedVolume(one.points, one.quads), 40.0 * 40.0 * 40.0, 1e-6);
+}
+
 TEST(RefineHexes, SecondLevelOnTheOutput)
 {
     const HexMesh in = block(3);

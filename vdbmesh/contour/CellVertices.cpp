@@ -1,6 +1,6 @@
 #include "vdbmesh/contour/CellVertices.h"
 
-#include "vdbmesh/contour/LargeArrays.h"
+#include "vdbmesh/core/LargeArrays.h"
 #include "vdbmesh/contour/LeafBlock.h"
 #include "vdbmesh/contour/Qef.h"
 

@@ -4,7 +4,7 @@
 #pragma once
 
 #include "vdbmesh/contour/Domain.h"
-#include "vdbmesh/contour/LargeArrays.h"
+#include "vdbmesh/core/LargeArrays.h"
 
 #include <openvdb/openvdb.h>
 

@@ -3,7 +3,7 @@
 #include "vdbmesh/contour/CellVertices.h"
 #include "vdbmesh/contour/Domain.h"
 #include "vdbmesh/contour/Elements.h"
-#include "vdbmesh/contour/LargeArrays.h"
+#include "vdbmesh/core/LargeArrays.h"
 #include "vdbmesh/contour/MaterialPoints.h"
 #include "vdbmesh/contour/StartingLevel.h"
 #include "vdbmesh/contour/VertexPlacement.h"

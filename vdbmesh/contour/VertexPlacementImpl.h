@@ -2,7 +2,7 @@
 /// @brief Implementation of VertexPlacement.h (templates on the element kind).
 #pragma once
 
-#include "vdbmesh/contour/LargeArrays.h"
+#include "vdbmesh/core/LargeArrays.h"
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>

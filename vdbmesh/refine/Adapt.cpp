@@ -210,7 +210,9 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
         setArray(mesh.cellData, DataArray{kElementErrorArray, 1, criteria.elementField.values});
     }
     for (int pass = 0; pass < criteria.depth; ++pass) {
+        StageClock clock(&r.times);
         const std::vector<double> sizes = vertexSizes(mesh.points, elements(mesh), edges);
+        clock.mark("vertex sizes");
         std::vector<char> flags =
             byElement ? flagsFromElementError(mesh, findArray(mesh.cellData, kElementErrorArray)->values,
                                               criteria.threshold)
@@ -221,8 +223,11 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
             if (sizes[v] < 1.5 * voxel) flags[v] = 0;
         size_t flagged = 0;
         for (char f : flags) flagged += f != 0;
+        clock.mark("flags");
         if (flagged == 0) break;
-        mesh = refineOnce(mesh, flags);
+        RefineReport refined;
+        mesh = refineOnce(mesh, flags, &refined);
+        for (const auto& step : refined.times.stages) r.times.add(step.first, step.second);
         flagged = 0;
         for (char f : flags) flagged += f != 0;
         r.flagged.push_back(flagged);
@@ -400,7 +405,9 @@ HexMesh adaptHexes(const HexMesh& mesh, const RefineCriteria& criteria, const Vo
     return adapt(
         mesh, criteria, volume, iso, [](const HexMesh& m) -> const std::vector<Hex>& { return m.hexes; },
         [](const HexMesh& m) -> const std::vector<Quad>& { return m.boundary; }, hexEdges(),
-        [&](const HexMesh& m, std::vector<char>& flags) { return refineHexes(m, flags, project); }, report);
+        [&](const HexMesh& m, std::vector<char>& flags, RefineReport* refined) {
+            return refineHexes(m, flags, project, refined);
+        }, report);
 }
 
 QuadMesh adaptQuads(const QuadMesh& mesh, const RefineCriteria& criteria, const Volume& volume, double iso,
@@ -409,7 +416,9 @@ QuadMesh adaptQuads(const QuadMesh& mesh, const RefineCriteria& criteria, const 
     return adapt(
         mesh, criteria, volume, iso, [](const QuadMesh& m) -> const std::vector<Quad>& { return m.quads; },
         [](const QuadMesh& m) -> const std::vector<Quad>& { return m.quads; }, quadEdges(),
-        [&](const QuadMesh& m, std::vector<char>& flags) { return refineQuads(m, flags, project); }, report);
+        [&](const QuadMesh& m, std::vector<char>& flags, RefineReport* refined) {
+            return refineQuads(m, flags, project, refined);
+        }, report);
 }
 
 } // namespace vdbmesh

@@ -5,6 +5,7 @@
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
+#include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/core/SurfaceProjector.h"
 #include "vdbmesh/core/Volume.h"
 #include "vdbmesh/refine/ErrorField.h"
@@ -67,6 +68,7 @@ struct AdaptReport {
     int passes = 0;                  ///< refinement passes done
     std::vector<size_t> flagged;     ///< per pass, flagged vertices (after conversion for hexes)
     size_t elementsBefore = 0, elementsAfter = 0;
+    StageTimes times;                ///< wall-clock seconds: flagging, then the refinement steps (all passes)
 };
 
 /// Refines @a mesh by @a criteria, up to criteria.depth passes (stops when nothing is flagged

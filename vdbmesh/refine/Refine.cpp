@@ -12,14 +12,20 @@
 ///    neighbour, then projected if it is on the boundary;
 /// 4. elements and boundary quads are written at offsets given by prefix sums of the template
 ///    sizes.
+/// Steps that select or number things (prefix sums, unique keys, watched hexes) work on fixed
+/// chunks or integer scans, and the large arrays are first touched by the loops that fill them
+/// (FilledArray), so that nothing runs serially over the refined mesh.
 
 #include "vdbmesh/refine/Refine.h"
 #include "vdbmesh/refine/Templates.h"
 
 #include "vdbmesh/core/ElementGeometry.h"
+#include "vdbmesh/core/LargeArrays.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_scan.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
@@ -30,12 +36,95 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <type_traits>
 
 namespace vdbmesh {
 
 namespace {
 
 constexpr int S = kTemplateScale;
+
+/// Calls @a body(i) for every i in [0, n), in parallel.
+template <typename Body>
+void forEachIndex(size_t n, const Body& body)
+{
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) body(i);
+    });
+}
+
+/// How many i in [0, n) satisfy @a pred.
+template <typename Pred>
+size_t countWhere(size_t n, const Pred& pred)
+{
+    return tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, n), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t count) {
+            for (size_t i = r.begin(); i != r.end(); ++i) count += pred(i) ? 1 : 0;
+            return count;
+        },
+        std::plus<size_t>());
+}
+
+/// offsets[i] = count(0) + ... + count(i - 1) for i in [0, n] (a parallel scan; integer sums,
+/// so the same at any thread count).
+template <typename Count>
+std::vector<size_t> prefixSums(size_t n, const Count& count)
+{
+    std::vector<size_t> offsets;
+    resizeLarge(offsets, n + 1);
+    tbb::parallel_scan(
+        tbb::blocked_range<size_t>(0, n), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t sum, bool final) {
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                sum += count(i);
+                if (final) offsets[i + 1] = sum;
+            }
+            return sum;
+        },
+        std::plus<size_t>());
+    return offsets;
+}
+
+/// Chunks of a fixed size, so that what a chunk finds does not depend on the thread count.
+constexpr size_t kChunk = size_t(1) << 14;
+
+/// Calls @a body(begin, end, chunk) for the chunks of [0, n), in parallel.
+template <typename Body>
+void forEachChunk(size_t n, const Body& body)
+{
+    const size_t chunks = (n + kChunk - 1) / kChunk;
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) { body(c * kChunk, std::min(n, (c + 1) * kChunk), c); });
+}
+
+/// For each chunk of [0, n), how many i before it satisfy @a pred; back() is the total.
+template <typename Pred>
+std::vector<size_t> chunkOffsets(size_t n, const Pred& pred)
+{
+    std::vector<size_t> offsets((n + kChunk - 1) / kChunk + 1, 0);
+    forEachChunk(n, [&](size_t begin, size_t end, size_t c) {
+        size_t count = 0;
+        for (size_t i = begin; i != end; ++i) count += pred(i) ? 1 : 0;
+        offsets[c + 1] = count;
+    });
+    for (size_t c = 1; c < offsets.size(); ++c) offsets[c] += offsets[c - 1];
+    return offsets;
+}
+
+/// The i in [0, n) that satisfy @a pred, in increasing order.
+template <typename Pred>
+std::vector<size_t> indicesWhere(size_t n, const Pred& pred)
+{
+    const std::vector<size_t> offsets = chunkOffsets(n, pred);
+    std::vector<size_t> out;
+    resizeLarge(out, offsets.back());
+    forEachChunk(n, [&](size_t begin, size_t end, size_t c) {
+        size_t o = offsets[c];
+        for (size_t i = begin; i != end; ++i)
+            if (pred(i)) out[o++] = i;
+    });
+    return out;
+}
 
 enum : std::uint32_t { kEdgeKey = 0, kFaceKey = 1, kInsideKey = 2 };
 
@@ -46,20 +135,52 @@ enum : std::uint32_t { kEdgeKey = 0, kFaceKey = 1, kInsideKey = 2 };
 /// - inside an element: a the element, pos its local coordinates in base 7.
 struct PointKey {
     std::uint32_t kind = 0, a = 0, b = 0, c = 0, pos = 0;
-    bool operator<(const PointKey& o) const
-    {
-        return std::tie(kind, a, b, c, pos) < std::tie(o.kind, o.a, o.b, o.c, o.pos);
-    }
-    bool operator==(const PointKey& o) const
-    {
-        return kind == o.kind && a == o.a && b == o.b && c == o.c && pos == o.pos;
-    }
 };
 
 struct PointRecord {
     PointKey key;
     Index opposite = 0; ///< face keys: the face corner opposite a (same for both neighbours)
 };
+
+/// A PointRecord as sorted: the key packed into two words whose order is the key's (kind 2
+/// bits, a, b, c 32 bits each, pos 30 bits), so that the sort compares two integers, and the
+/// slot (element point) it came from. Trivially constructible: see FilledArray.
+struct SortedRecord {
+    std::uint64_t high, low;
+    Index opposite;
+    Index slot;
+
+    /// Key order, then slot order: a total order, so that the sorted array is unique.
+    bool operator<(const SortedRecord& o) const
+    {
+        return high != o.high ? high < o.high : low != o.low ? low < o.low : slot < o.slot;
+    }
+    bool sameKey(const SortedRecord& o) const { return high == o.high && low == o.low; }
+    std::uint32_t kind() const { return std::uint32_t(high >> 62); }
+    std::uint32_t a() const { return std::uint32_t(high >> 30); } // the cast drops the kind
+};
+static_assert(std::is_trivially_default_constructible<SortedRecord>::value, "left unset by resize()");
+
+SortedRecord pack(const PointRecord& r, size_t slot)
+{
+    const PointKey& k = r.key;
+    return {std::uint64_t(k.kind) << 62 | std::uint64_t(k.a) << 30 | std::uint64_t(k.b) >> 2,
+            std::uint64_t(k.b & 3u) << 62 | std::uint64_t(k.c) << 30 | std::uint64_t(k.pos), r.opposite,
+            Index(slot)};
+}
+
+PointRecord unpack(const SortedRecord& s)
+{
+    constexpr std::uint64_t kWord = 0xFFFFFFFFu, kPos = (std::uint64_t(1) << 30) - 1;
+    PointRecord r;
+    r.key.kind = std::uint32_t(s.high >> 62);
+    r.key.a = std::uint32_t((s.high >> 30) & kWord);
+    r.key.b = std::uint32_t((s.high & kPos) << 2 | s.low >> 62);
+    r.key.c = std::uint32_t((s.low >> 30) & kWord);
+    r.key.pos = std::uint32_t(s.low & kPos);
+    r.opposite = s.opposite;
+    return r;
+}
 
 /// Interpolation weights of a new point on old vertices.
 struct Stencil {
@@ -250,32 +371,105 @@ Stencil quadStencil(const PointRecord& r, const std::vector<Quad>& quads)
     return s;
 }
 
-/// Sorted, unique new-point records, and lookup of a key's id.
-struct NewPoints {
-    std::vector<PointRecord> records;
-    Index base = 0; ///< id of the first new point (= number of old points)
+/// The new points of a pass. Each element's template points past its corners are slots; every
+/// slot's record is set, then finish() sorts them, keeps one per key (a new point's id is its
+/// key's rank) and tells each slot its point's id.
+class NewPoints {
+public:
+    /// @a base: the id of the first new point (= number of old points); @a leadingIds: every
+    /// key's a is below it (a is an old point or an element).
+    NewPoints(Index base, size_t slots, size_t leadingIds) : mBase(base), mLeadingIds(leadingIds)
+    {
+        if (slots > std::numeric_limits<Index>::max())
+            throw std::length_error("refinement: " + std::to_string(slots) +
+                                    " new element points, more than 32-bit indices can number");
+        resizeLarge(mRecords, slots);
+    }
+
+    void set(size_t slot, const PointRecord& r) { mRecords[slot] = pack(r, slot); }
 
     void finish()
     {
-        tbb::parallel_sort(records.begin(), records.end(),
-                           [](const PointRecord& x, const PointRecord& y) { return x.key < y.key; });
-        records.erase(std::unique(records.begin(), records.end(),
-                                  [](const PointRecord& x, const PointRecord& y) { return x.key == y.key; }),
-                      records.end());
+        sortRecords();
+        const size_t slots = mRecords.size();
+        auto isFirst = [&](size_t i) { return i == 0 || !mRecords[i - 1].sameKey(mRecords[i]); };
+        const std::vector<size_t> ranks = chunkOffsets(slots, isFirst);
+        FilledArray<SortedRecord> unique;
+        resizeLarge(unique, ranks.back());
+        resizeLarge(mSlotIds, slots);
+        forEachChunk(slots, [&](size_t begin, size_t end, size_t c) {
+            size_t rank = ranks[c]; // keys before this chunk (the first slot starts one)
+            for (size_t i = begin; i != end; ++i) {
+                if (isFirst(i)) unique[rank++] = mRecords[i];
+                mSlotIds[mRecords[i].slot] = mBase + Index(rank - 1);
+            }
+        });
+        mRecords.swap(unique);
     }
-    Index id(const PointKey& key) const
+
+    /// After finish(): the number of new points, the record of new point @a i, the id of the
+    /// point of @a slot.
+    size_t size() const { return mRecords.size(); }
+    PointRecord record(size_t i) const { return unpack(mRecords[i]); }
+    Index idOfSlot(size_t slot) const { return mSlotIds[slot]; }
+
+private:
+    /// A counting sort on the leading fields (kind, a >> shift), every pass parallel (a
+    /// comparison sort's first partition is serial), then each bucket, a few records, sorted
+    /// alone. There are at most as many buckets as records (but at least three), and the order
+    /// is a total one, so the result does not depend on the thread count.
+    void sortRecords()
     {
-        auto it = std::lower_bound(records.begin(), records.end(), key,
-                                   [](const PointRecord& r, const PointKey& k) { return r.key < k; });
-        return base + Index(it - records.begin());
+        const size_t slots = mRecords.size();
+        int shift = 0;
+        while ((mLeadingIds >> shift) > 0 && 3 * ((mLeadingIds >> shift) + 1) > slots) ++shift;
+        const size_t perKind = (mLeadingIds >> shift) + 1, buckets = 3 * perKind;
+        auto bucketOf = [&](const SortedRecord& r) { return r.kind() * perKind + (r.a() >> shift); };
+
+        std::unique_ptr<std::atomic<Index>[]> fill(new std::atomic<Index>[buckets]);
+        forEachIndex(buckets, [&](size_t b) { fill[b].store(0, std::memory_order_relaxed); });
+        forEachIndex(slots, [&](size_t i) { fill[bucketOf(mRecords[i])].fetch_add(1, std::memory_order_relaxed); });
+        const std::vector<size_t> starts =
+            prefixSums(buckets, [&](size_t b) { return size_t(fill[b].load(std::memory_order_relaxed)); });
+        forEachIndex(buckets, [&](size_t b) { fill[b].store(Index(starts[b]), std::memory_order_relaxed); });
+
+        FilledArray<SortedRecord> sorted;
+        resizeLarge(sorted, slots);
+        forEachIndex(slots, [&](size_t i) {
+            const SortedRecord& r = mRecords[i];
+            sorted[fill[bucketOf(r)].fetch_add(1, std::memory_order_relaxed)] = r;
+        });
+        mRecords.swap(sorted);
+        releaseLarge(sorted);
+        forEachIndex(buckets, [&](size_t b) {
+            if (starts[b + 1] - starts[b] > 1)
+                std::sort(mRecords.begin() + std::ptrdiff_t(starts[b]),
+                          mRecords.begin() + std::ptrdiff_t(starts[b + 1]));
+        });
     }
+
+    Index mBase;
+    size_t mLeadingIds;
+    FilledArray<SortedRecord> mRecords;
+    FilledArray<Index> mSlotIds;
 };
 
 /// Edge (a < b) -> smallest tag, as a sorted list.
 struct EdgeTags {
     std::vector<std::tuple<Index, Index, int>> entries;
-    void add(Index a, Index b, int tag) { entries.emplace_back(std::min(a, b), std::max(a, b), tag); }
-    void finish() { std::sort(entries.begin(), entries.end()); }
+    /// The four edges of each of @a quads, with @a tagOf(quad).
+    template <typename TagOf>
+    EdgeTags(const std::vector<Quad>& quads, const TagOf& tagOf)
+    {
+        entries.resize(4 * quads.size());
+        forEachIndex(quads.size(), [&](size_t q) {
+            for (int k = 0; k < 4; ++k) {
+                const Index a = quads[q][k], b = quads[q][(k + 1) % 4];
+                entries[4 * q + size_t(k)] = std::make_tuple(std::min(a, b), std::max(a, b), tagOf(q));
+            }
+        });
+        tbb::parallel_sort(entries.begin(), entries.end()); // a total order: equal entries are alike
+    }
     int find(Index a, Index b) const
     {
         const auto key = std::make_tuple(std::min(a, b), std::max(a, b), std::numeric_limits<int>::min());
@@ -286,10 +480,25 @@ struct EdgeTags {
     }
 };
 
+std::array<Index, 3> canonicalFace(const std::array<Index, 4>& ids)
+{
+    const std::array<int, 4> frame = faceFrame(ids);
+    return {ids[frame[0]], ids[frame[1]], ids[frame[2]]};
+}
+
 /// Boundary face (canonical frame a, b, c) -> (tag, boundary quad index), sorted.
 struct FaceTags {
     std::vector<std::tuple<Index, Index, Index, int, size_t>> entries;
-    void finish() { std::sort(entries.begin(), entries.end()); }
+    template <typename TagOf>
+    FaceTags(const std::vector<Quad>& quads, const TagOf& tagOf)
+    {
+        entries.resize(quads.size());
+        forEachIndex(quads.size(), [&](size_t q) {
+            const auto f = canonicalFace({quads[q][0], quads[q][1], quads[q][2], quads[q][3]});
+            entries[q] = std::make_tuple(f[0], f[1], f[2], tagOf(q), q);
+        });
+        tbb::parallel_sort(entries.begin(), entries.end());
+    }
     /// First entry of the face, or entries.end().
     auto find(Index a, Index b, Index c) const
     {
@@ -300,12 +509,6 @@ struct FaceTags {
         return entries.end();
     }
 };
-
-std::array<Index, 3> canonicalFace(const std::array<Index, 4>& ids)
-{
-    const std::array<int, 4> frame = faceFrame(ids);
-    return {ids[frame[0]], ids[frame[1]], ids[frame[2]]};
-}
 
 /// Jacobi-style conversion of hex corner flags to admissible patterns; returns the passes.
 int convertFlags(const std::vector<Hex>& hexes, std::vector<char>& flags)
@@ -340,50 +543,45 @@ int convertFlags(const std::vector<Hex>& hexes, std::vector<char>& flags)
     }
 }
 
-std::vector<size_t> prefixSums(size_t n, const std::function<size_t(size_t)>& count)
-{
-    std::vector<size_t> offsets(n + 1, 0);
-    for (size_t i = 0; i < n; ++i) offsets[i + 1] = offsets[i] + count(i);
-    return offsets;
-}
-
 /// Interpolates the point arrays other than "surface" / "feature_rank" and builds those two.
+/// @a stencilOf(i): the interpolation stencil of new point i (worked out again rather than
+/// stored: a stencil is a hundred bytes, millions of them were the pass's largest array).
+template <typename StencilOf>
 std::vector<DataArray> extendPointData(const std::vector<DataArray>& in, size_t oldCount,
-                                       const std::vector<PointRecord>& records,
-                                       const std::vector<Stencil>& stencils,
-                                       const std::vector<int>& newTags,
+                                       const NewPoints& fresh, const StencilOf& stencilOf,
+                                       const FilledArray<int>& newTags,
                                        const std::vector<int>& oldSurface)
 {
     std::vector<DataArray> out;
-    const size_t total = oldCount + records.size();
+    const size_t total = oldCount + fresh.size();
     for (const DataArray& a : in) {
         if (a.name == "surface" || a.size() != oldCount || a.components <= 0) continue;
-        DataArray b{a.name, a.components, a.values};
-        b.values.resize(total * size_t(a.components), 0.0);
         const size_t m = size_t(a.components);
+        DataArray b{a.name, a.components, {}};
+        reserveLarge(b.values, total * m);
+        b.values.assign(a.values.begin(), a.values.end());
+        b.values.resize(total * m, 0.0);
         const bool rank = a.name == "feature_rank" && m == 1;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, records.size()),
-                          [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                double* dst = &b.values[(oldCount + i) * m];
-                if (rank) {
-                    const PointRecord& rec = records[i];
-                    const bool sharp = rec.key.kind == kEdgeKey && a.values[rec.key.a] >= 2 &&
-                                       a.values[rec.key.b] >= 2;
-                    dst[0] = newTags[i] < 0 ? 0.0 : sharp ? 2.0 : 1.0;
-                    continue;
-                }
-                const Stencil& s = stencils[i];
-                for (int k = 0; k < s.size; ++k)
-                    for (size_t c = 0; c < m; ++c) dst[c] += s.weights[k] * a.values[s.ids[k] * m + c];
+        forEachIndex(fresh.size(), [&](size_t i) {
+            double* dst = &b.values[(oldCount + i) * m];
+            if (rank) {
+                const PointRecord rec = fresh.record(i);
+                const bool sharp = rec.key.kind == kEdgeKey && a.values[rec.key.a] >= 2 &&
+                                   a.values[rec.key.b] >= 2;
+                dst[0] = newTags[i] < 0 ? 0.0 : sharp ? 2.0 : 1.0;
+                return;
             }
+            const Stencil s = stencilOf(i);
+            for (int k = 0; k < s.size; ++k)
+                for (size_t c = 0; c < m; ++c) dst[c] += s.weights[k] * a.values[s.ids[k] * m + c];
         });
         out.push_back(std::move(b));
     }
     DataArray surface{"surface", 1, {}};
-    surface.values.reserve(total);
-    for (int t : oldSurface) surface.values.push_back(t);
-    for (int t : newTags) surface.values.push_back(t);
+    resizeLarge(surface.values, total);
+    forEachIndex(total, [&](size_t v) {
+        surface.values[v] = v < oldCount ? oldSurface[v] : newTags[v - oldCount];
+    });
     setArray(out, std::move(surface));
     return out;
 }
@@ -414,7 +612,8 @@ std::vector<DataArray> repeatCellData(const std::vector<DataArray>& in, size_t o
     for (const DataArray& a : in) {
         if (a.size() != oldCount || a.components <= 0) continue;
         const size_t m = size_t(a.components);
-        DataArray b{a.name, a.components, std::vector<double>(offsets.back() * m)};
+        DataArray b{a.name, a.components, {}};
+        resizeLarge(b.values, offsets.back() * m);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, oldCount), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t e = r.begin(); e != r.end(); ++e)
                 for (size_t s = offsets[e]; s < offsets[e + 1]; ++s)
@@ -430,60 +629,90 @@ std::vector<DataArray> repeatCellData(const std::vector<DataArray>& in, size_t o
 /// min(kProjectionMinJacobian, half its value before the move): the move of every vertex of such a
 /// hex is halved, up to three times, then dropped. Rounds are Jacobi style (decided from the
 /// positions of the previous round), so the result does not depend on scheduling.
-void projectWithoutInverting(HexMesh& mesh, size_t first, const std::vector<Vec3>& target,
+void projectWithoutInverting(HexMesh& mesh, size_t first, const FilledArray<Vec3>& target,
                              RefineReport& report)
 {
     constexpr double kProjectionMinJacobian = 0.05;
     constexpr int kHalvings = 3;
     const size_t nNew = target.size();
-    std::vector<Vec3> start(mesh.points.begin() + std::ptrdiff_t(first), mesh.points.end());
-    std::vector<char> moves(nNew, 0);
-    for (size_t i = 0; i < nNew; ++i) moves[i] = target[i] != start[i];
-    report.projected = size_t(std::count(moves.begin(), moves.end(), char(1)));
+    FilledArray<Vec3> start;
+    FilledArray<char> moves;
+    FilledArray<int> halvings;
+    resizeLarge(start, nNew);
+    resizeLarge(moves, nNew);
+    resizeLarge(halvings, nNew);
+    forEachIndex(nNew, [&](size_t i) {
+        start[i] = mesh.points[first + i];
+        moves[i] = target[i] != start[i];
+        halvings[i] = 0;
+    });
+    report.projected = countWhere(nNew, [&](size_t i) { return moves[i] != 0; });
     if (report.projected == 0) return;
 
     // Sub-hexes touching a moved vertex, with their worst corner before the move.
-    std::vector<size_t> watched;
-    for (size_t h = 0; h < mesh.hexes.size(); ++h)
-        for (Index v : mesh.hexes[h])
-            if (v >= first && moves[v - first]) {
-                watched.push_back(h);
-                break;
-            }
-    auto at = [&](Index v) { return mesh.points[v]; };
-    std::vector<double> before(watched.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, watched.size()), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t k = r.begin(); k != r.end(); ++k)
-            before[k] = hexMinScaledCornerJacobian(mesh.hexes[watched[k]], at);
+    auto moved = [&](Index v) { return v >= first && moves[v - first]; };
+    const std::vector<size_t> watched = indicesWhere(mesh.hexes.size(), [&](size_t h) {
+        return std::any_of(mesh.hexes[h].begin(), mesh.hexes[h].end(), moved);
     });
+    auto at = [&](Index v) { return mesh.points[v]; };
+    FilledArray<double> before;
+    resizeLarge(before, watched.size());
+    forEachIndex(watched.size(),
+                 [&](size_t k) { before[k] = hexMinScaledCornerJacobian(mesh.hexes[watched[k]], at); });
 
-    std::vector<int> halvings(nNew, 0);
     std::unique_ptr<std::atomic<char>[]> shrink(new std::atomic<char>[nNew]);
     while (true) { // ends: every round raises some vertex's halvings, which are bounded
-        for (size_t i = 0; i < nNew; ++i) {
-            if (!moves[i]) continue;
+        forEachIndex(nNew, [&](size_t i) {
+            if (!moves[i]) return;
             const double t = halvings[i] > kHalvings ? 0.0 : 1.0 / double(1 << halvings[i]);
             mesh.points[first + i] = start[i] + t * (target[i] - start[i]);
             shrink[i].store(0, std::memory_order_relaxed);
-        }
+        });
         std::atomic<bool> any{false};
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, watched.size()), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t k = r.begin(); k != r.end(); ++k) {
-                const Hex& h = mesh.hexes[watched[k]];
-                if (hexMinScaledCornerJacobian(h, at) >= std::min(kProjectionMinJacobian, 0.5 * before[k])) continue;
-                for (Index v : h)
-                    if (v >= first && moves[v - first] && halvings[v - first] <= kHalvings) {
-                        shrink[v - first].store(1, std::memory_order_relaxed);
-                        any.store(true, std::memory_order_relaxed);
-                    }
-            }
+        forEachIndex(watched.size(), [&](size_t k) {
+            const Hex& h = mesh.hexes[watched[k]];
+            if (hexMinScaledCornerJacobian(h, at) >= std::min(kProjectionMinJacobian, 0.5 * before[k])) return;
+            for (Index v : h)
+                if (moved(v) && halvings[v - first] <= kHalvings) {
+                    shrink[v - first].store(1, std::memory_order_relaxed);
+                    any.store(true, std::memory_order_relaxed);
+                }
         });
         if (!any.load()) break;
-        for (size_t i = 0; i < nNew; ++i)
-            if (shrink[i].load(std::memory_order_relaxed)) ++halvings[i];
+        forEachIndex(nNew, [&](size_t i) {
+            if (moves[i] && shrink[i].load(std::memory_order_relaxed)) ++halvings[i];
+        });
     }
-    for (size_t i = 0; i < nNew; ++i)
-        if (moves[i] && halvings[i] > 0) ++report.projectionLimited;
+    report.projectionLimited = countWhere(nNew, [&](size_t i) { return moves[i] && halvings[i] > 0; });
+}
+
+/// For each of the @a count boundary quads in @a faceTags, the hex face (6 h + f) it is; the
+/// last in hex order if several. size_t(-1) for none.
+std::vector<size_t> boundaryOwners(const std::vector<Hex>& hexes, const FaceTags& faceTags, size_t count)
+{
+    // The latest face found + 1 (0: none), raised by compare-exchange: the same at any schedule.
+    std::unique_ptr<std::atomic<size_t>[]> latest(new std::atomic<size_t>[count]);
+    forEachIndex(count, [&](size_t q) { latest[q].store(0, std::memory_order_relaxed); });
+    forEachIndex(hexes.size(), [&](size_t h) {
+        for (int f = 0; f < 6; ++f) {
+            std::array<Index, 4> ids{};
+            for (int k = 0; k < 4; ++k) ids[k] = hexes[h][kHexFaces[f][k]];
+            const auto key = canonicalFace(ids);
+            const size_t face = h * 6 + size_t(f) + 1;
+            for (auto it = faceTags.find(key[0], key[1], key[2]);
+                 it != faceTags.entries.end() && std::get<0>(*it) == key[0] &&
+                 std::get<1>(*it) == key[1] && std::get<2>(*it) == key[2];
+                 ++it) {
+                std::atomic<size_t>& slot = latest[std::get<4>(*it)];
+                size_t seen = slot.load(std::memory_order_relaxed);
+                while (seen < face && !slot.compare_exchange_weak(seen, face, std::memory_order_relaxed)) {
+                }
+            }
+        }
+    });
+    std::vector<size_t> owner(count);
+    forEachIndex(count, [&](size_t q) { owner[q] = latest[q].load(std::memory_order_relaxed) - 1; });
+    return owner;
 }
 
 } // namespace
@@ -501,11 +730,13 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
                                     " boundary tags for " + std::to_string(mesh.boundary.size()) +
                                     " boundary quads (give one tag per quad)");
     RefineReport rep;
+    StageClock clock(&rep.times);
     rep.elementsIn = nHex;
     rep.flaggedIn = countFlags(flags);
     for (char& f : flags) f = f ? 1 : 0;
     rep.passes = convertFlags(mesh.hexes, flags);
     rep.flaggedAfterConversion = countFlags(flags);
+    clock.mark("flag conversion");
 
     // Templates per hex.
     std::vector<const HexTemplate*> tmpl(nHex);
@@ -518,71 +749,64 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
         }
     });
 
-    // New points: keys from every hex, sorted and unique.
-    NewPoints fresh;
-    fresh.base = Index(nPoints);
-    const std::vector<size_t> recordOffsets =
+    // New points: the template points of every hex past its corners (a slot each), sorted and
+    // unique.
+    const std::vector<size_t> slotOffsets =
         prefixSums(nHex, [&](size_t h) { return tmpl[h]->points.size() - 8; });
-    fresh.records.resize(recordOffsets.back());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nHex), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t h = r.begin(); h != r.end(); ++h) {
-            const auto& pts = tmpl[h]->points;
-            for (size_t i = 8; i < pts.size(); ++i)
-                fresh.records[recordOffsets[h] + i - 8] = hexPointRecord(mesh.hexes[h], Index(h), pts[i]);
-        }
+    clock.mark("templates");
+    NewPoints fresh(Index(nPoints), slotOffsets.back(), std::max(nPoints, nHex));
+    forEachIndex(nHex, [&](size_t h) {
+        const auto& pts = tmpl[h]->points;
+        for (size_t i = 8; i < pts.size(); ++i)
+            fresh.set(slotOffsets[h] + i - 8, hexPointRecord(mesh.hexes[h], Index(h), pts[i]));
     });
+    clock.mark("point keys");
     fresh.finish();
-    const size_t nNew = fresh.records.size();
+    const size_t nNew = fresh.size();
+    clock.mark("sort keys");
 
     // Boundary edges and faces, with their tags.
     auto tagOf = [&](size_t q) { return mesh.boundaryTags.empty() ? 0 : mesh.boundaryTags[q]; };
-    EdgeTags edgeTags;
-    FaceTags faceTags;
-    for (size_t q = 0; q < mesh.boundary.size(); ++q) {
-        const Quad& quad = mesh.boundary[q];
-        for (int k = 0; k < 4; ++k) edgeTags.add(quad[k], quad[(k + 1) % 4], tagOf(q));
-        const auto f = canonicalFace({quad[0], quad[1], quad[2], quad[3]});
-        faceTags.entries.emplace_back(f[0], f[1], f[2], tagOf(q), q);
-    }
-    edgeTags.finish();
-    faceTags.finish();
+    const EdgeTags edgeTags(mesh.boundary, tagOf);
+    const FaceTags faceTags(mesh.boundary, tagOf);
+    clock.mark("boundary tags");
 
     // Positions, tags and projection of the new points.
     HexMesh out;
     out.surfaces = mesh.surfaces;
-    out.points = mesh.points;
+    reserveLarge(out.points, nPoints + nNew);
+    out.points.assign(mesh.points.begin(), mesh.points.end());
     out.points.resize(nPoints + nNew);
-    std::vector<Stencil> stencils(nNew);
-    std::vector<int> newTags(nNew, -1);
-    std::vector<Vec3> target(nNew); // projected positions, applied once the sub-hexes exist
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nNew), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-            const PointRecord& rec = fresh.records[i];
-            stencils[i] = hexStencil(rec, mesh.hexes);
-            Vec3 p(0.0);
-            for (int k = 0; k < stencils[i].size; ++k) p += stencils[i].weights[k] * mesh.points[stencils[i].ids[k]];
-            int tag = -1;
-            if (rec.key.kind == kEdgeKey) {
-                tag = edgeTags.find(rec.key.a, rec.key.b);
-            } else if (rec.key.kind == kFaceKey) {
-                auto it = faceTags.find(rec.key.a, rec.key.b, rec.key.c);
-                if (it != faceTags.entries.end()) tag = std::get<3>(*it);
-            }
-            newTags[i] = tag;
-            out.points[nPoints + i] = p;
-            target[i] = tag >= 0 && project ? project(p, tag) : p;
+    FilledArray<int> newTags;
+    FilledArray<Vec3> target; // projected positions, applied once the sub-hexes exist
+    resizeLarge(newTags, nNew);
+    resizeLarge(target, nNew);
+    forEachIndex(nNew, [&](size_t i) {
+        const PointRecord rec = fresh.record(i);
+        const Stencil stencil = hexStencil(rec, mesh.hexes);
+        Vec3 p(0.0);
+        for (int k = 0; k < stencil.size; ++k) p += stencil.weights[k] * mesh.points[stencil.ids[k]];
+        int tag = -1;
+        if (rec.key.kind == kEdgeKey) {
+            tag = edgeTags.find(rec.key.a, rec.key.b);
+        } else if (rec.key.kind == kFaceKey) {
+            auto it = faceTags.find(rec.key.a, rec.key.b, rec.key.c);
+            if (it != faceTags.entries.end()) tag = std::get<3>(*it);
         }
+        newTags[i] = tag;
+        out.points[nPoints + i] = p;
+        target[i] = tag >= 0 && project ? project(p, tag) : p;
     });
+    clock.mark("new points");
 
     // Sub-hexes.
     auto localIds = [&](size_t h, std::array<Index, 64>& ids) {
-        const auto& pts = tmpl[h]->points;
+        const size_t points = tmpl[h]->points.size();
         for (int c = 0; c < 8; ++c) ids[c] = mesh.hexes[h][c];
-        for (size_t i = 8; i < pts.size(); ++i)
-            ids[i] = fresh.id(hexPointRecord(mesh.hexes[h], Index(h), pts[i]).key);
+        for (size_t i = 8; i < points; ++i) ids[i] = fresh.idOfSlot(slotOffsets[h] + i - 8);
     };
     const std::vector<size_t> hexOffsets = prefixSums(nHex, [&](size_t h) { return tmpl[h]->hexes.size(); });
-    out.hexes.resize(hexOffsets.back());
+    resizeLarge(out.hexes, hexOffsets.back());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nHex), [&](const tbb::blocked_range<size_t>& r) {
         std::array<Index, 64> ids{};
         for (size_t h = r.begin(); h != r.end(); ++h) {
@@ -595,30 +819,22 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
         }
     });
 
+    clock.mark("sub-hexes");
     projectWithoutInverting(out, nPoints, target, rep);
+    clock.mark("projection");
 
     // Boundary quads: the refined faces of each boundary quad's hex.
-    std::vector<size_t> owner(mesh.boundary.size(), size_t(-1));
-    for (size_t h = 0; h < nHex; ++h)
-        for (int f = 0; f < 6; ++f) {
-            std::array<Index, 4> ids{};
-            for (int k = 0; k < 4; ++k) ids[k] = mesh.hexes[h][kHexFaces[f][k]];
-            const auto key = canonicalFace(ids);
-            for (auto it = faceTags.find(key[0], key[1], key[2]);
-                 it != faceTags.entries.end() && std::get<0>(*it) == key[0] &&
-                 std::get<1>(*it) == key[1] && std::get<2>(*it) == key[2];
-                 ++it)
-                owner[std::get<4>(*it)] = h * 6 + size_t(f);
-        }
+    const std::vector<size_t> owner = boundaryOwners(mesh.hexes, faceTags, mesh.boundary.size());
     for (size_t q = 0; q < owner.size(); ++q)
         if (owner[q] == size_t(-1))
             throw std::invalid_argument("refineHexes: boundary quad " + std::to_string(q) +
                                         " is not a face of any hex (the mesh is not conforming)");
+    clock.mark("boundary owners");
     const std::vector<size_t> quadOffsets = prefixSums(owner.size(), [&](size_t q) {
         return tmpl[owner[q] / 6]->faces[owner[q] % 6].size();
     });
-    out.boundary.resize(quadOffsets.back());
-    out.boundaryTags.resize(quadOffsets.back());
+    resizeLarge(out.boundary, quadOffsets.back());
+    resizeLarge(out.boundaryTags, quadOffsets.back());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, owner.size()), [&](const tbb::blocked_range<size_t>& r) {
         std::array<Index, 64> ids{};
         for (size_t q = r.begin(); q != r.end(); ++q) {
@@ -633,9 +849,12 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
         }
     });
 
-    out.pointData = extendPointData(mesh.pointData, nPoints, fresh.records, stencils, newTags,
+    clock.mark("boundary quads");
+    out.pointData = extendPointData(mesh.pointData, nPoints, fresh,
+                                    [&](size_t i) { return hexStencil(fresh.record(i), mesh.hexes); }, newTags,
                                     oldSurfaceTags(mesh.pointData, nPoints, mesh.boundary, mesh.boundaryTags));
     out.cellData = repeatCellData(mesh.cellData, nHex, hexOffsets);
+    clock.mark("point and cell data");
 
     rep.elementsOut = out.hexes.size();
     rep.newVertices = nNew;
@@ -656,6 +875,7 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
                                     std::to_string(nQuad) + " quads (give one tag per quad)");
     auto tagOf = [&](size_t q) { return mesh.tags.empty() ? 0 : mesh.tags[q]; };
     RefineReport rep;
+    StageClock clock(&rep.times);
     rep.elementsIn = nQuad;
     rep.flaggedIn = rep.flaggedAfterConversion = countFlags(flags);
     rep.passes = 0;
@@ -670,55 +890,51 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
         }
     });
 
-    NewPoints fresh;
-    fresh.base = Index(nPoints);
-    const std::vector<size_t> recordOffsets =
+    const std::vector<size_t> slotOffsets =
         prefixSums(nQuad, [&](size_t q) { return tmpl[q]->points.size() - 4; });
-    fresh.records.resize(recordOffsets.back());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nQuad), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t q = r.begin(); q != r.end(); ++q) {
-            const auto& pts = tmpl[q]->points;
-            for (size_t i = 4; i < pts.size(); ++i)
-                fresh.records[recordOffsets[q] + i - 4] = quadPointRecord(mesh.quads[q], Index(q), pts[i]);
-        }
+    clock.mark("templates");
+    NewPoints fresh(Index(nPoints), slotOffsets.back(), std::max(nPoints, nQuad));
+    forEachIndex(nQuad, [&](size_t q) {
+        const auto& pts = tmpl[q]->points;
+        for (size_t i = 4; i < pts.size(); ++i)
+            fresh.set(slotOffsets[q] + i - 4, quadPointRecord(mesh.quads[q], Index(q), pts[i]));
     });
+    clock.mark("point keys");
     fresh.finish();
-    const size_t nNew = fresh.records.size();
+    const size_t nNew = fresh.size();
+    clock.mark("sort keys");
 
-    EdgeTags edgeTags;
-    for (size_t q = 0; q < nQuad; ++q)
-        for (int k = 0; k < 4; ++k) edgeTags.add(mesh.quads[q][k], mesh.quads[q][(k + 1) % 4], tagOf(q));
-    edgeTags.finish();
+    const EdgeTags edgeTags(mesh.quads, tagOf);
+    clock.mark("boundary tags");
 
     QuadMesh out;
     out.surfaces = mesh.surfaces;
-    out.points = mesh.points;
+    reserveLarge(out.points, nPoints + nNew);
+    out.points.assign(mesh.points.begin(), mesh.points.end());
     out.points.resize(nPoints + nNew);
-    std::vector<Stencil> stencils(nNew);
-    std::vector<int> newTags(nNew, 0);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nNew), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) {
-            const PointRecord& rec = fresh.records[i];
-            stencils[i] = quadStencil(rec, mesh.quads);
-            Vec3 p(0.0);
-            for (int k = 0; k < stencils[i].size; ++k) p += stencils[i].weights[k] * mesh.points[stencils[i].ids[k]];
-            const int tag = rec.key.kind == kEdgeKey ? edgeTags.find(rec.key.a, rec.key.b) : tagOf(rec.key.a);
-            if (project) p = project(p, tag);
-            newTags[i] = tag;
-            out.points[nPoints + i] = p;
-        }
+    FilledArray<int> newTags;
+    resizeLarge(newTags, nNew);
+    forEachIndex(nNew, [&](size_t i) {
+        const PointRecord rec = fresh.record(i);
+        const Stencil stencil = quadStencil(rec, mesh.quads);
+        Vec3 p(0.0);
+        for (int k = 0; k < stencil.size; ++k) p += stencil.weights[k] * mesh.points[stencil.ids[k]];
+        const int tag = rec.key.kind == kEdgeKey ? edgeTags.find(rec.key.a, rec.key.b) : tagOf(rec.key.a);
+        if (project) p = project(p, tag);
+        newTags[i] = tag;
+        out.points[nPoints + i] = p;
     });
+    clock.mark("new points");
 
     const std::vector<size_t> quadOffsets = prefixSums(nQuad, [&](size_t q) { return tmpl[q]->quads.size(); });
-    out.quads.resize(quadOffsets.back());
-    out.tags.resize(quadOffsets.back());
+    resizeLarge(out.quads, quadOffsets.back());
+    resizeLarge(out.tags, quadOffsets.back());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nQuad), [&](const tbb::blocked_range<size_t>& r) {
         std::array<Index, 16> ids{};
         for (size_t q = r.begin(); q != r.end(); ++q) {
-            const auto& pts = tmpl[q]->points;
+            const size_t points = tmpl[q]->points.size();
             for (int c = 0; c < 4; ++c) ids[c] = mesh.quads[q][c];
-            for (size_t i = 4; i < pts.size(); ++i)
-                ids[i] = fresh.id(quadPointRecord(mesh.quads[q], Index(q), pts[i]).key);
+            for (size_t i = 4; i < points; ++i) ids[i] = fresh.idOfSlot(slotOffsets[q] + i - 4);
             size_t o = quadOffsets[q];
             for (const Quad& sub : tmpl[q]->quads) {
                 out.tags[o] = tagOf(q);
@@ -728,9 +944,12 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
         }
     });
 
-    out.pointData = extendPointData(mesh.pointData, nPoints, fresh.records, stencils, newTags,
+    clock.mark("sub-quads");
+    out.pointData = extendPointData(mesh.pointData, nPoints, fresh,
+                                    [&](size_t i) { return quadStencil(fresh.record(i), mesh.quads); }, newTags,
                                     oldSurfaceTags(mesh.pointData, nPoints, mesh.quads, mesh.tags));
     out.cellData = repeatCellData(mesh.cellData, nQuad, quadOffsets);
+    clock.mark("point and cell data");
 
     rep.elementsOut = out.quads.size();
     rep.newVertices = nNew;
@@ -741,18 +960,18 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
 std::vector<char> flagsInBox(const HexMesh& mesh, const Vec3& lo, const Vec3& hi)
 {
     std::vector<char> flags(mesh.points.size(), 0);
-    for (size_t i = 0; i < flags.size(); ++i) {
+    forEachIndex(flags.size(), [&](size_t i) {
         const Vec3& p = mesh.points[i];
         flags[i] = p.x() >= lo.x() && p.y() >= lo.y() && p.z() >= lo.z() && p.x() <= hi.x() &&
                    p.y() <= hi.y() && p.z() <= hi.z();
-    }
+    });
     return flags;
 }
 
 std::vector<char> flagsInSphere(const HexMesh& mesh, const Vec3& center, double radius)
 {
     std::vector<char> flags(mesh.points.size(), 0);
-    for (size_t i = 0; i < flags.size(); ++i) flags[i] = (mesh.points[i] - center).lengthSqr() <= radius * radius;
+    forEachIndex(flags.size(), [&](size_t i) { flags[i] = (mesh.points[i] - center).lengthSqr() <= radius * radius; });
     return flags;
 }
 

@@ -29,6 +29,7 @@
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
+#include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/core/SurfaceProjector.h"
 
 #include <array>
@@ -48,6 +49,7 @@ struct RefineReport {
     int passes = 0;                    ///< conversion passes over all hexes (the last changes nothing)
     size_t projected = 0;              ///< new boundary vertices the projector moved (hexes)
     size_t projectionLimited = 0;      ///< of those, moves shortened or dropped to keep sub-hexes valid
+    StageTimes times;                  ///< wall-clock seconds per step of the pass
 };
 
 /// One pass of template refinement of the hexes whose vertices are flagged.

@@ -1,8 +1,9 @@
 /// @file LargeArrays.h
-/// @brief Sizing of the large per-vertex and per-element arrays. On Linux it asks for transparent
-/// huge pages before the memory is first touched: filling 100 MB then costs 50 page faults
-/// instead of 25 000, and page faults (taken serially inside std::vector::resize) were the
-/// largest single cost of the array-heavy stages (hex meshes above all).
+/// @brief Sizing of the large per-vertex and per-element arrays the contouring and refinement
+/// stages build. On Linux it asks for transparent huge pages before the memory is first touched:
+/// filling 100 MB then costs 50 page faults instead of 25 000, and page faults (taken serially
+/// inside std::vector::resize) were the largest single cost of the array-heavy stages (hex
+/// meshes above all).
 #pragma once
 
 #include <cstddef>
@@ -18,7 +19,6 @@
 #endif
 
 namespace vdbmesh {
-namespace contour {
 
 /// std::allocator, except that resize() default-initializes: trivially constructible elements
 /// are left unwritten, so a large array is first touched (page-faulted) by the parallel loop
@@ -88,5 +88,4 @@ void releaseLarge(std::vector<T, A>& v)
     std::vector<T, A>().swap(v);
 }
 
-} // namespace contour
 } // namespace vdbmesh
