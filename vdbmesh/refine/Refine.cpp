@@ -454,6 +454,26 @@ private:
     FilledArray<Index> mSlotIds;
 };
 
+/// The new points of @a count elements: element e's template points past its @a corners
+/// corners, a slot each (@a slotOffsets, filled here), with the records @a recordOf(e, point),
+/// sorted and made unique. The same for hexes and quads; marks its steps on @a clock.
+template <typename Templates, typename RecordOf>
+NewPoints templatePoints(size_t count, const Templates& tmpl, size_t corners, size_t nPoints, RecordOf&& recordOf,
+                         std::vector<size_t>& slotOffsets, StageClock& clock)
+{
+    slotOffsets = prefixSums(count, [&](size_t e) { return tmpl[e]->points.size() - corners; });
+    clock.mark("templates");
+    NewPoints fresh(Index(nPoints), slotOffsets.back(), std::max(nPoints, count));
+    forEachIndex(count, [&](size_t e) {
+        const auto& pts = tmpl[e]->points;
+        for (size_t i = corners; i < pts.size(); ++i) fresh.set(slotOffsets[e] + i - corners, recordOf(e, pts[i]));
+    });
+    clock.mark("point keys");
+    fresh.finish();
+    clock.mark("sort keys");
+    return fresh;
+}
+
 /// Edge (a < b) -> smallest tag, as a sorted list.
 struct EdgeTags {
     std::vector<std::tuple<Index, Index, int>> entries;
@@ -751,19 +771,12 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
 
     // New points: the template points of every hex past its corners (a slot each), sorted and
     // unique.
-    const std::vector<size_t> slotOffsets =
-        prefixSums(nHex, [&](size_t h) { return tmpl[h]->points.size() - 8; });
-    clock.mark("templates");
-    NewPoints fresh(Index(nPoints), slotOffsets.back(), std::max(nPoints, nHex));
-    forEachIndex(nHex, [&](size_t h) {
-        const auto& pts = tmpl[h]->points;
-        for (size_t i = 8; i < pts.size(); ++i)
-            fresh.set(slotOffsets[h] + i - 8, hexPointRecord(mesh.hexes[h], Index(h), pts[i]));
-    });
-    clock.mark("point keys");
-    fresh.finish();
+    std::vector<size_t> slotOffsets;
+    const NewPoints fresh = templatePoints(
+        nHex, tmpl, 8, nPoints,
+        [&](size_t h, const auto& point) { return hexPointRecord(mesh.hexes[h], Index(h), point); }, slotOffsets,
+        clock);
     const size_t nNew = fresh.size();
-    clock.mark("sort keys");
 
     // Boundary edges and faces, with their tags.
     auto tagOf = [&](size_t q) { return mesh.boundaryTags.empty() ? 0 : mesh.boundaryTags[q]; };
@@ -890,19 +903,12 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
         }
     });
 
-    const std::vector<size_t> slotOffsets =
-        prefixSums(nQuad, [&](size_t q) { return tmpl[q]->points.size() - 4; });
-    clock.mark("templates");
-    NewPoints fresh(Index(nPoints), slotOffsets.back(), std::max(nPoints, nQuad));
-    forEachIndex(nQuad, [&](size_t q) {
-        const auto& pts = tmpl[q]->points;
-        for (size_t i = 4; i < pts.size(); ++i)
-            fresh.set(slotOffsets[q] + i - 4, quadPointRecord(mesh.quads[q], Index(q), pts[i]));
-    });
-    clock.mark("point keys");
-    fresh.finish();
+    std::vector<size_t> slotOffsets;
+    const NewPoints fresh = templatePoints(
+        nQuad, tmpl, 4, nPoints,
+        [&](size_t q, const auto& point) { return quadPointRecord(mesh.quads[q], Index(q), point); }, slotOffsets,
+        clock);
     const size_t nNew = fresh.size();
-    clock.mark("sort keys");
 
     const EdgeTags edgeTags(mesh.quads, tagOf);
     clock.mark("boundary tags");
