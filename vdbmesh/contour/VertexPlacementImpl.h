@@ -3,6 +3,7 @@
 #pragma once
 
 #include "vdbmesh/core/LargeArrays.h"
+#include "vdbmesh/core/ParallelIndex.h"
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -38,18 +39,6 @@ private:
     std::unique_ptr<std::atomic<unsigned char>[]> mFlags;
     size_t mSize;
 };
-
-/// How many entries of @a flags are set.
-inline size_t countSet(const std::vector<char>& flags)
-{
-    return tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, flags.size()), size_t(0),
-        [&](const tbb::blocked_range<size_t>& r, size_t n) {
-            for (size_t v = r.begin(); v != r.end(); ++v) n += size_t(flags[v] != 0);
-            return n;
-        },
-        [](size_t a, size_t b) { return a + b; });
-}
 
 /// Marks (1) every boundary vertex of every invalid element of @a elements; returns how many
 /// elements are invalid.
@@ -117,19 +106,11 @@ IndexList movableElements(const CellVertices& cells, const Validity& valid, size
     // Every vertex on the boundary (a surface mesh): every element is movable.
     out.all = cells.boundaryCount == cells.positions.size();
     if (out.all) return out;
-    const size_t chunk = size_t(1) << 15;
-    std::vector<std::vector<size_t>> parts((elementCount + chunk - 1) / chunk);
-    tbb::parallel_for(size_t(0), parts.size(), [&](size_t c) {
-        for (size_t e = c * chunk, end = std::min(elementCount, e + chunk); e < end; ++e) {
-            bool movable = false;
-            valid.vertices(e, [&](Index v) { movable |= cells.boundary[v] != 0; });
-            if (movable) parts[c].push_back(e);
-        }
+    out.list = indicesWhere(elementCount, [&](size_t e) {
+        bool movable = false;
+        valid.vertices(e, [&](Index v) { movable |= cells.boundary[v] != 0; });
+        return movable;
     });
-    size_t total = 0;
-    for (const auto& p : parts) total += p.size();
-    reserveLarge(out.list, total);
-    for (const auto& p : parts) out.list.insert(out.list.end(), p.begin(), p.end());
     return out;
 }
 
@@ -158,7 +139,7 @@ size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& vali
             }
         });
     }
-    return internal::countSet(moved);
+    return countWhere(n, [&](size_t v) { return moved[v] != 0; });
 }
 
 template <typename Validity>
