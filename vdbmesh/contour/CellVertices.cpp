@@ -1,8 +1,8 @@
 #include "vdbmesh/contour/CellVertices.h"
 
-#include "vdbmesh/core/LargeArrays.h"
 #include "vdbmesh/contour/LeafBlock.h"
 #include "vdbmesh/contour/Qef.h"
+#include "vdbmesh/core/LargeArrays.h"
 
 #include <openvdb/tree/LeafManager.h>
 

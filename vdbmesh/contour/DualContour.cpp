@@ -3,11 +3,11 @@
 #include "vdbmesh/contour/CellVertices.h"
 #include "vdbmesh/contour/Domain.h"
 #include "vdbmesh/contour/Elements.h"
-#include "vdbmesh/core/LargeArrays.h"
 #include "vdbmesh/contour/MaterialPoints.h"
 #include "vdbmesh/contour/StartingLevel.h"
 #include "vdbmesh/contour/VertexPlacement.h"
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/LargeArrays.h"
 
 #include <openvdb/tools/Statistics.h>
 

@@ -1,7 +1,7 @@
 #include "vdbmesh/contour/Elements.h"
 
-#include "vdbmesh/core/LargeArrays.h"
 #include "vdbmesh/contour/LeafBlock.h"
+#include "vdbmesh/core/LargeArrays.h"
 
 #include <openvdb/tree/LeafManager.h>
 
