@@ -184,21 +184,25 @@ struct PlaceVertices {
                 const unsigned corners = it.getValue();
                 const bool boundary = corners != 0xFF;
                 it.setValue(openvdb::Index32(v));
-                const Vec3 centre = domain->indexToWorld((c.asVec3d() + Vec3(0.5)) * double(s));
                 out->cell[v] = CellCoord{c.x(), c.y(), c.z()};
                 out->boundary[v] = boundary;
-                out->positions[v] = centre;
                 out->tag[v] = -1;
                 out->rank[v] = 0;
                 if (!out->projection.empty()) out->projection[v] = CellVertices::kProjectLater;
-                if (boundary) placeBoundaryVertex(sampler, grid, corners, c, v, centre);
+                if (boundary) placeBoundaryVertex(sampler, grid, corners, c, v);
+                else out->positions[v] = cellCentre(c);
             }
         }
     }
 
+    Vec3 cellCentre(const Coord& c) const
+    {
+        return domain->indexToWorld((c.asVec3d() + Vec3(0.5)) * double(domain->stride));
+    }
+
     /// @a corners: bit i set when corner i of cell @a c is a material point.
     void placeBoundaryVertex(const DomainSampler& sampler, const LeafBlock<openvdb::FloatTree>& grid,
-                             unsigned corners, const Coord& c, size_t v, const Vec3& centre) const
+                             unsigned corners, const Coord& c, size_t v) const
     {
         const int s = domain->stride;
         // At stride 1 the cell's eight corner samples give every crossing and normal; where the
@@ -207,6 +211,8 @@ struct PlaceVertices {
         const bool cached = s == 1 && domain->terms.size() <= size_t(CornerSamples::kMaxTerms);
         if (cached) samples.read(sampler, grid, c);
         const bool cellSpace = cached && domain->conformal;
+        // World-space sums are taken around the cell centre (cell-space ones around (0.5)^3).
+        const Vec3 centre = cellSpace ? Vec3(0.0) : cellCentre(c);
         Qef qef;
         int crossings[4] = {0, 0, 0, 0};
         const CrossingEdges& edges = kCrossingEdges;

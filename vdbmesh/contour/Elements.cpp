@@ -68,15 +68,15 @@ struct CellsAroundEdge {
 
 const CellsAroundEdge kCellsAroundEdge;
 
-/// Per surface point row (x, y) of a leaf, the points whose neighbour in direction d
-/// (+x, -x, +y, -y, +z, -z) is not material: bit z of out[d].
-void openSides(const LeafBlock<openvdb::MaskTree>& points, unsigned surface, int x, int y, unsigned out[6])
+/// Per surface point row (x, y) of a leaf with point rows @a points, the points whose neighbour
+/// in direction d (+x, -x, +y, -y, +z, -z) is not material: bit z of out[d].
+void openSides(const ZRows& points, unsigned surface, int x, int y, unsigned out[6])
 {
-    const unsigned row = points.zRow(x, y); // bit k: z = k - 1
-    out[0] = surface & ~(points.zRow(x + 1, y) >> 1);
-    out[1] = surface & ~(points.zRow(x - 1, y) >> 1);
-    out[2] = surface & ~(points.zRow(x, y + 1) >> 1);
-    out[3] = surface & ~(points.zRow(x, y - 1) >> 1);
+    const unsigned row = points(x, y); // bit k: z = k - 1
+    out[0] = surface & ~(points(x + 1, y) >> 1);
+    out[1] = surface & ~(points(x - 1, y) >> 1);
+    out[2] = surface & ~(points(x, y + 1) >> 1);
+    out[3] = surface & ~(points(x, y - 1) >> 1);
     out[4] = surface & ~(row >> 2);
     out[5] = surface & ~row;
 }
@@ -104,13 +104,14 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
     auto makeState = [&] { return std::make_unique<State>(State{PointAccessor(points), CellAccessor(*cells.index), DomainSampler(domain), {}, {}}); };
     auto count = [&](std::unique_ptr<State>& st, const openvdb::MaskTree::LeafNodeType& leaf) {
         st->pointBlock.read(st->points, leaf.origin());
+        const ZRows pointRows(st->pointBlock);
         size_t n = 0;
         for (int x = 0; x < 8; ++x)
             for (int y = 0; y < 8; ++y) {
                 const unsigned row = surfaceRow(leaf, x, y);
                 if (!row) continue;
                 unsigned open[6];
-                openSides(st->pointBlock, row, x, y, open);
+                openSides(pointRows, row, x, y, open);
                 // The six bytes counted at once (without a popcount instruction in the baseline
                 // x86-64 target, each count is a library call).
                 uint64_t all = 0;
@@ -128,13 +129,14 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
     const bool oneTerm = domain.terms.size() == 1;
     auto fill = [&](std::unique_ptr<State>& st, const openvdb::MaskTree::LeafNodeType& leaf, size_t q) {
         st->pointBlock.read(st->points, leaf.origin());
+        const ZRows pointRows(st->pointBlock);
         st->cellBlock.read(st->cells, leaf.origin());
         for (int x = 0; x < 8; ++x)
             for (int y = 0; y < 8; ++y) {
                 unsigned row = surfaceRow(leaf, x, y);
                 if (!row) continue;
                 unsigned open[6];
-                openSides(st->pointBlock, row, x, y, open);
+                openSides(pointRows, row, x, y, open);
                 for (; row; row &= row - 1) {
                     const int z = __builtin_ctz(row);
                     for (int d = 0; d < 6; ++d) {

@@ -172,5 +172,21 @@ private:
     ValueT mTile[27];
 };
 
+/// A block's zRow(x, y) for x, y in -1..8, each read once: a sweep over a whole leaf asks for
+/// every row several times (as its own and as a neighbour), and a table read is one load
+/// where zRow selects three neighbours and shifts their bytes.
+class ZRows {
+public:
+    template <typename TreeT> explicit ZRows(const LeafBlock<TreeT>& block)
+    {
+        for (int x = -1; x < 9; ++x)
+            for (int y = -1; y < 9; ++y) mRows[x + 1][y + 1] = block.zRow(x, y);
+    }
+    unsigned operator()(int x, int y) const { return mRows[x + 1][y + 1]; }
+
+private:
+    unsigned mRows[10][10];
+};
+
 } // namespace contour
 } // namespace vdbmesh

@@ -361,18 +361,18 @@ inline void localOf(openvdb::Index i, int& x, int& y, int& z)
     z = int(i & 7);
 }
 
-/// The surface points of the leaf at the centre of @a block: material with a non-material face
-/// neighbour, eight z neighbours at a time.
-openvdb::util::NodeMask<3> surfaceBits(const LeafBlock<openvdb::MaskTree>& block)
+/// The surface points of the leaf whose rows (and neighbour rows) are @a rows: material with a
+/// non-material face neighbour, eight z neighbours at a time.
+openvdb::util::NodeMask<3> surfaceBits(const ZRows& rows)
 {
     openvdb::util::NodeMask<3> bits;
     for (int x = 0; x < 8; ++x)
         for (int y = 0; y < 8; ++y) {
-            const unsigned row = block.zRow(x, y); // bit k: z = k - 1
+            const unsigned row = rows(x, y); // bit k: z = k - 1
             const unsigned centre = (row >> 1) & 0xFFu;
             if (!centre) continue;
-            const unsigned inner = row & (row >> 2) & (block.zRow(x - 1, y) >> 1) & (block.zRow(x + 1, y) >> 1) &
-                                   (block.zRow(x, y - 1) >> 1) & (block.zRow(x, y + 1) >> 1);
+            const unsigned inner = row & (row >> 2) & (rows(x - 1, y) >> 1) & (rows(x + 1, y) >> 1) &
+                                   (rows(x, y - 1) >> 1) & (rows(x, y + 1) >> 1);
             bits.getWord<uint8_t>(openvdb::Index(x * 8 + y)) = uint8_t(centre & ~inner);
         }
     return bits;
@@ -422,18 +422,16 @@ struct ScanLeaves {
         for (size_t n = range.begin(); n != range.end(); ++n) {
             const MaskLeaf& leaf = *(*leaves)[n];
             block.read(acc, leaf.origin());
-            const openvdb::util::NodeMask<3> bits = surfaceBits(block);
+            const ZRows rows(block);
+            const openvdb::util::NodeMask<3> bits = surfaceBits(rows);
             if (bits.isOff()) continue;
             auto out = std::make_unique<MaskLeaf>(leaf.origin());
             out->setValueMask(bits);
             (*surface)[n] = std::move(out);
-            unsigned rows[10][10]; // zRow(x, y) for x, y in -1..8
-            for (int x = -1; x < 9; ++x)
-                for (int y = -1; y < 9; ++y) rows[x + 1][y + 1] = block.zRow(x, y);
             auto& list = (*repairs)[n];
             for (int x = -1; x < 8; ++x)
                 for (int y = -1; y < 8; ++y) {
-                    const unsigned r[4] = {rows[x + 1][y + 1], rows[x + 2][y + 1], rows[x + 1][y + 2], rows[x + 2][y + 2]};
+                    const unsigned r[4] = {rows(x, y), rows(x + 1, y), rows(x, y + 1), rows(x + 1, y + 1)};
                     // Four columns all material or all not (most): no block of them is mixed.
                     const unsigned any = (r[0] | r[1] | r[2] | r[3]) & 0x3FFu, all = r[0] & r[1] & r[2] & r[3] & 0x3FFu;
                     if (any == 0 || all == 0x3FFu) continue;
@@ -493,7 +491,7 @@ openvdb::MaskTree::Ptr scan(const openvdb::MaskTree& points, const Domain* domai
             LeafBlock<openvdb::MaskTree> block;
             for (size_t n = r.begin(); n != r.end(); ++n) {
                 block.read(acc, leaves[n]->origin());
-                const openvdb::util::NodeMask<3> bits = surfaceBits(block);
+                const openvdb::util::NodeMask<3> bits = surfaceBits(ZRows(block));
                 if (bits.isOff()) continue;
                 surface[n] = std::make_unique<MaskLeaf>(leaves[n]->origin());
                 surface[n]->setValueMask(bits);

@@ -53,10 +53,7 @@ SignTestFailure signTest(const openvdb::MaskTree& points)
         LeafBlock<openvdb::MaskTree> block;
         for (size_t n = r.begin(); n != r.end(); ++n) {
             block.read(acc, origins[n]);
-            unsigned rows[10][10]; // zRow(x, y) for x, y in -1..8, each read once
-            for (int x = -1; x < 9; ++x)
-                for (int y = -1; y < 9; ++y) rows[x + 1][y + 1] = block.zRow(x, y);
-            auto zRow = [&](int x, int y) { return rows[x + 1][y + 1]; };
+            const ZRows zRow(block);
             for (int x = 0; x < 8; ++x)
                 for (int y = 0; y < 8; ++y) {
                     const unsigned sign = zRow(x, y);
