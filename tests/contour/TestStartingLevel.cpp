@@ -187,3 +187,40 @@ TEST(StartingLevel, ExteriorAndIntervalMeshesChooseTheirLevel)
         EXPECT_LE(surfaceDeviation(s.volume, iso, contourQuads(s.volume, at)), 0.4) << r.notes.front();
     }
 }
+
+// -quad level=auto hands back the surface the level choice measured instead of contouring the
+// chosen level again: it must be exactly what contouring that level gives, with its report.
+TEST(StartingLevel, AutoLevelQuadSurfaceIsTheChosenLevelsContour)
+{
+    SampleParams p;
+    p.voxel = 0.02;
+    for (const char* shape : {"sphere", "box"}) {
+        const Sample s = makeSample(shape, p);
+        ContourOptions o;
+        o.autoLevel = true;
+        ContourReport autoReport;
+        const QuadMesh chosen = contourQuads(s.volume, o, &autoReport);
+        ASSERT_GT(autoReport.level, 0) << shape << ": a tolerance-bound level above 0 was expected";
+        ContourOptions fixed;
+        fixed.level = autoReport.level;
+        ContourReport fixedReport;
+        const QuadMesh direct = contourQuads(s.volume, fixed, &fixedReport);
+        EXPECT_EQ(chosen.quads, direct.quads) << shape;
+        EXPECT_EQ(chosen.points, direct.points) << shape;
+        EXPECT_EQ(chosen.tags, direct.tags) << shape;
+        ASSERT_EQ(chosen.pointData.size(), direct.pointData.size());
+        for (size_t i = 0; i < chosen.pointData.size(); ++i)
+            EXPECT_EQ(chosen.pointData[i].values, direct.pointData[i].values) << chosen.pointData[i].name;
+        EXPECT_EQ(autoReport.boundaryCells, fixedReport.boundaryCells);
+        EXPECT_EQ(autoReport.projected, fixedReport.projected);
+        // The contouring's stages are reported beside the level choice, once each.
+        size_t starting = 0, vertices = 0;
+        for (const auto& stage : autoReport.times.stages) {
+            starting += stage.first == "starting level";
+            vertices += stage.first == "cell vertices (QEF)";
+        }
+        EXPECT_EQ(starting, 1u);
+        EXPECT_EQ(vertices, 1u);
+        EXPECT_EQ(autoReport.notes.size(), fixedReport.notes.size() + 1) << "the level's reason, then the contour's notes";
+    }
+}

@@ -13,6 +13,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <chrono>
 #include <sstream>
 
 namespace vdbmesh {
@@ -92,16 +93,32 @@ std::vector<DataArray> vertexArrays(const CellVertices& cells)
 } // namespace
 
 ContourOptions resolveLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
-                            ContourReport* report)
+                            ContourReport* report, QuadMesh* surface)
 {
     ContourOptions chosen = options;
     if (!options.autoLevel) return chosen;
-    StageClock clock(report ? &report->times : nullptr);
-    const LevelChoice choice = selectStartingLevel(volume, options, hexMesh, options.maxLevel);
+    const auto start = std::chrono::steady_clock::now();
+    ContourReport measured;
+    const LevelChoice choice =
+        selectStartingLevel(volume, options, hexMesh, options.maxLevel, surface, &measured);
     chosen.level = choice.level;
     chosen.autoLevel = false;
-    if (report) report->notes.push_back(choice.why);
-    clock.mark("starting level");
+    if (!report) return chosen;
+    report->notes.push_back(choice.why);
+    // The level's own contouring, when kept, reports its stages apart from the choice.
+    const bool kept = surface && !surface->quads.empty();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    report->times.add("starting level", seconds - (kept ? measured.times.total() : 0.0));
+    if (kept) {
+        for (const auto& stage : measured.times.stages) report->times.add(stage.first, stage.second);
+        report->level = measured.level;
+        report->boundaryCells = measured.boundaryCells;
+        report->addedPoints = measured.addedPoints;
+        report->projected = measured.projected;
+        report->projectionKept = measured.projectionKept;
+        report->pulledToCenter = measured.pulledToCenter;
+        report->notes.insert(report->notes.end(), measured.notes.begin(), measured.notes.end());
+    }
     return chosen;
 }
 
@@ -109,6 +126,13 @@ QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, Conto
 {
     ContourReport local;
     ContourReport& r = report ? *report : local;
+    if (options.autoLevel) {
+        // The level choice contours the chosen level's surface to measure it: that is the result.
+        QuadMesh chosen;
+        const ContourOptions resolved = resolveLevel(volume, options, false, &r, &chosen);
+        if (!chosen.quads.empty()) return chosen;
+        return contourQuads(volume, resolved, &r);
+    }
     Contour c = runContour(volume, options, false, r);
     StageClock clock(&r.times);
 

@@ -53,8 +53,10 @@ struct ContourReport {
 /// kind (its reason added to report->notes, its time as the "starting level" stage, and
 /// autoLevel off); any other options come back as they are. contourQuads / contourHexes call
 /// it; a caller that needs the level first (to size the mesh) calls it and passes the result.
+/// With @a surface (quad surfaces only), the chosen level's surface when the choice contoured
+/// it already (else left empty); @a report then describes that contouring too.
 ContourOptions resolveLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
-                            ContourReport* report = nullptr);
+                            ContourReport* report = nullptr, QuadMesh* surface = nullptr);
 
 /// Both meshes carry two point arrays: "surface" (the tag of the surface a boundary vertex lies
 /// on, -1 for interior vertices) and "feature_rank" (the QEF rank of a boundary vertex: 1 on a

@@ -247,7 +247,7 @@ double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh)
 }
 
 LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
-                                int maxLevel)
+                                int maxLevel, QuadMesh* surface, ContourReport* surfaceReport)
 {
     int extent = 0;
     const LevelChoice topology = coarsestSameTopology(volume, options, hexMesh, maxLevel, extent);
@@ -272,8 +272,12 @@ LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& opti
     // centres, stays within tol voxels of every grid isosurface.
     const std::vector<double> isos = gridIsovalues(volume, options, hexMesh);
     std::ostringstream strays;
+    // A quad surface of one isovalue is the surface measured here: it is kept for the caller.
+    const bool keep = surface && !hexMesh && isos.size() == 1;
     for (int k = bound; k > 0; --k) {
         double worst = 0.0;
+        QuadMesh measured;
+        ContourReport measuredReport;
         for (double iso : isos) {
             // The isosurface alone, as a quad surface (whatever region the hex mesh fills).
             ContourOptions o = options;
@@ -284,12 +288,17 @@ LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& opti
             o.iso2.reset();
             o.sphereRadius.reset();
             try {
-                worst = std::max(worst, surfaceDeviation(volume, iso, contourQuads(volume, o)));
+                measured = contourQuads(volume, o, &measuredReport);
+                worst = std::max(worst, surfaceDeviation(volume, iso, measured));
             } catch (const InputError&) {
                 worst = std::numeric_limits<double>::infinity(); // no surface at this level
             }
         }
         if (worst <= tol) {
+            if (keep) {
+                *surface = std::move(measured);
+                if (surfaceReport) *surfaceReport = std::move(measuredReport);
+            }
             why << k << " (its surface stays within " << worst << " voxel of the isosurface, eps="
                 << tol << strays.str() << "; " << boundWhy << ")";
             return LevelChoice{k, why.str()};

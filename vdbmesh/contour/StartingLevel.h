@@ -25,8 +25,12 @@ struct LevelChoice {
 /// Then, from K (or a finer level that keeps 8 cells across the shape's smallest side) down,
 /// the first level whose quad surface lies within options.levelTolerance voxels of each
 /// isosurface of the domain. A tolerance that is not positive and finite keeps K.
+/// @param surface  if given, for a quad surface (not @a hexMesh): the chosen level's surface
+/// as contourQuads makes it with @a options at that level (the search contours it to measure
+/// it) and, in @a surfaceReport, its report; left empty when no level's surface was measured.
 LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
-                                int maxLevel = 6);
+                                int maxLevel = 6, QuadMesh* surface = nullptr,
+                                ContourReport* surfaceReport = nullptr);
 
 /// The largest first-order distance |F - iso| / |grad F| (voxels) of the edge midpoints and
 /// centres of @a mesh's quads from the isosurface F = @a iso; points beyond a level set's
