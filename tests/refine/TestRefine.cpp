@@ -452,3 +452,58 @@ TEST(RefineSphere, RegionAcrossTheSurfaceAndInside)
     const HexMesh level2 = refineHexes(out, flags2, onSphere);
     expectValid(untangled(level2));
 }
+
+// The contouring pulls a boundary vertex toward its cell centre where its hex would be invalid
+// on the surface (at a coarse level, up to half a cell off it). Refining around it makes its
+// hexes smaller, so refinement moves it onto the surface too, as far as the sub-hexes allow;
+// old vertices outside the flagged region stay where they are.
+TEST(RefineSphere, FlaggedOldBoundaryVerticesSettleOntoTheSurface)
+{
+    SampleParams params;
+    params.voxel = 0.05;
+    const Sample sphere = makeSample("sphere", params);
+    ContourOptions options;
+    options.level = 1;
+    ContourReport contour;
+    const HexMesh in = contourHexes(sphere.volume, options, &contour);
+    ASSERT_GT(contour.pulledToCenter, 0u);
+    const SurfaceProjector onSphere = [&](const Vec3& p, int) { return p * (params.radius / p.length()); };
+    auto offSurface = [&](const HexMesh& m, size_t v) { return std::abs(m.points[v].length() - params.radius); };
+    const DataArray* surface = findArray(in.pointData, "surface");
+    ASSERT_NE(surface, nullptr);
+
+    // Half the sphere flagged: x > 0.
+    std::vector<char> flags = flagsInBox(in, Vec3(0.0, -2.0, -2.0), Vec3(2.0, 2.0, 2.0));
+    RefineReport r;
+    const HexMesh out = refineHexes(in, flags, onSphere, &r);
+    expectValid(untangled(out));
+    EXPECT_GT(r.oldProjected, 0u);
+    EXPECT_LE(r.oldProjectionLimited, r.oldProjected);
+    double flaggedBefore = 0, flaggedAfter = 0, farBefore = 0, farAfter = 0;
+    size_t flaggedCount = 0, onSurface = 0;
+    for (size_t v = 0; v < in.points.size(); ++v) {
+        if (surface->values[v] < 0) continue;
+        const double before = offSurface(in, v), after = offSurface(out, v);
+        if (!flags[v]) {
+            EXPECT_EQ(out.points[v], in.points[v]) << "unflagged vertex " << v;
+            continue;
+        }
+        EXPECT_LE(after, before + 1e-12) << "vertex " << v;
+        flaggedBefore += before;
+        flaggedAfter += after;
+        ++flaggedCount;
+        onSurface += after < 1e-12;
+        farBefore = std::max(farBefore, before);
+        farAfter = std::max(farAfter, after);
+    }
+    ASSERT_GT(flaggedCount, 0u);
+    std::printf("%zu flagged old boundary vertices (%zu now on the sphere), off it by: mean %.4f -> %.4f, "
+                "worst %.4f -> %.4f voxels\n",
+                flaggedCount, onSurface, flaggedBefore / flaggedCount / params.voxel,
+                flaggedAfter / flaggedCount / params.voxel, farBefore / params.voxel, farAfter / params.voxel);
+    // Every projected vertex that was not held back lands on the sphere.
+    EXPECT_GE(onSurface, r.oldProjected - r.oldProjectionLimited);
+    // The sub-hexes, a third the size of the contoured hexes, let most of the offset go.
+    EXPECT_LT(flaggedAfter, 0.6 * flaggedBefore);
+    EXPECT_LT(farAfter, 0.75 * farBefore);
+}

@@ -561,33 +561,36 @@ std::vector<DataArray> repeatCellData(const std::vector<DataArray>& in, size_t o
     return out;
 }
 
-/// Moves the new vertices of @a mesh (from @a first on, at their interpolated positions) to
-/// @a target, but not so far that a sub-hex's worst scaled corner Jacobian drops below
-/// min(kProjectionMinJacobian, half its value before the move): the move of every vertex of such a
-/// hex is halved, up to three times, then dropped. Rounds are Jacobi style (decided from the
-/// positions of the previous round), so the result does not depend on scheduling.
-void projectWithoutInverting(HexMesh& mesh, size_t first, const FilledArray<Vec3>& target,
-                             RefineReport& report)
+/// Moves each vertex movers[i] of @a mesh to target[i], but not so far that a sub-hex's worst
+/// scaled corner Jacobian drops below min(kProjectionMinJacobian, half its value before the
+/// move): the move of every vertex of such a hex is halved, up to three times, then dropped.
+/// Rounds are Jacobi style (decided from the positions of the previous round), so the result
+/// does not depend on scheduling. Returns per mover whether its move was shortened or dropped.
+FilledArray<char> projectWithoutInverting(HexMesh& mesh, const std::vector<Index>& movers,
+                                          const std::vector<Vec3>& target)
 {
     constexpr double kProjectionMinJacobian = 0.05;
     constexpr int kHalvings = 3;
-    const size_t nNew = target.size();
+    constexpr Index kNoSlot = std::numeric_limits<Index>::max();
+    const size_t m = movers.size();
+    FilledArray<char> limited;
+    resizeLarge(limited, m);
+    if (m == 0) return limited;
     FilledArray<Vec3> start;
-    FilledArray<char> moves;
     FilledArray<int> halvings;
-    resizeLarge(start, nNew);
-    resizeLarge(moves, nNew);
-    resizeLarge(halvings, nNew);
-    forEachIndex(nNew, [&](size_t i) {
-        start[i] = mesh.points[first + i];
-        moves[i] = target[i] != start[i];
+    FilledArray<Index> slot; // vertex -> its index in movers
+    resizeLarge(start, m);
+    resizeLarge(halvings, m);
+    resizeLarge(slot, mesh.points.size());
+    forEachIndex(mesh.points.size(), [&](size_t v) { slot[v] = kNoSlot; });
+    forEachIndex(m, [&](size_t i) {
+        start[i] = mesh.points[movers[i]];
         halvings[i] = 0;
+        slot[movers[i]] = Index(i);
     });
-    report.projected = countWhere(nNew, [&](size_t i) { return moves[i] != 0; });
-    if (report.projected == 0) return;
 
     // Sub-hexes touching a moved vertex, with their worst corner before the move.
-    auto moved = [&](Index v) { return v >= first && moves[v - first]; };
+    auto moved = [&](Index v) { return slot[v] != kNoSlot; };
     const std::vector<size_t> watched = indicesWhere(mesh.hexes.size(), [&](size_t h) {
         return std::any_of(mesh.hexes[h].begin(), mesh.hexes[h].end(), moved);
     });
@@ -597,12 +600,11 @@ void projectWithoutInverting(HexMesh& mesh, size_t first, const FilledArray<Vec3
     forEachIndex(watched.size(),
                  [&](size_t k) { before[k] = hexMinScaledCornerJacobian(mesh.hexes[watched[k]], at); });
 
-    std::unique_ptr<std::atomic<char>[]> shrink(new std::atomic<char>[nNew]);
+    std::unique_ptr<std::atomic<char>[]> shrink(new std::atomic<char>[m]);
     while (true) { // ends: every round raises some vertex's halvings, which are bounded
-        forEachIndex(nNew, [&](size_t i) {
-            if (!moves[i]) return;
+        forEachIndex(m, [&](size_t i) {
             const double t = halvings[i] > kHalvings ? 0.0 : 1.0 / double(1 << halvings[i]);
-            mesh.points[first + i] = start[i] + t * (target[i] - start[i]);
+            mesh.points[movers[i]] = start[i] + t * (target[i] - start[i]);
             shrink[i].store(0, std::memory_order_relaxed);
         });
         std::atomic<bool> any{false};
@@ -610,17 +612,66 @@ void projectWithoutInverting(HexMesh& mesh, size_t first, const FilledArray<Vec3
             const Hex& h = mesh.hexes[watched[k]];
             if (hexMinScaledCornerJacobian(h, at) >= std::min(kProjectionMinJacobian, 0.5 * before[k])) return;
             for (Index v : h)
-                if (moved(v) && halvings[v - first] <= kHalvings) {
-                    shrink[v - first].store(1, std::memory_order_relaxed);
+                if (moved(v) && halvings[slot[v]] <= kHalvings) {
+                    shrink[slot[v]].store(1, std::memory_order_relaxed);
                     any.store(true, std::memory_order_relaxed);
                 }
         });
         if (!any.load()) break;
-        forEachIndex(nNew, [&](size_t i) {
-            if (moves[i] && shrink[i].load(std::memory_order_relaxed)) ++halvings[i];
+        forEachIndex(m, [&](size_t i) {
+            if (shrink[i].load(std::memory_order_relaxed)) ++halvings[i];
         });
     }
-    report.projectionLimited = countWhere(nNew, [&](size_t i) { return moves[i] && halvings[i] > 0; });
+    forEachIndex(m, [&](size_t i) { limited[i] = halvings[i] > 0; });
+    return limited;
+}
+
+/// Per vertex of @a count, whether its boundary quads lie on more than one surface (an
+/// interval volume's rim: it stays where the contouring put it, on both).
+std::vector<char> onSeveralSurfaces(size_t count, const std::vector<Quad>& quads, const std::vector<int>& tags)
+{
+    std::vector<int> first(count, -1);
+    std::vector<char> several(count, 0);
+    for (size_t q = 0; q < quads.size(); ++q) {
+        const int t = q < tags.size() ? tags[q] : 0;
+        for (Index v : quads[q]) {
+            if (first[v] < 0) first[v] = t;
+            else if (first[v] != t) several[v] = 1;
+        }
+    }
+    return several;
+}
+
+/// The old boundary vertices a refinement settles onto their surface, with their targets
+/// appended to @a movers / @a target: flagged (their elements are refined around them), on one
+/// surface, on a smooth patch (feature_rank 1, or no such array: a sharp feature vertex stays
+/// where its QEF put it), and off that surface. Returns how many.
+size_t addSettlingOldVertices(const HexMesh& mesh, const std::vector<char>& flags, const std::vector<int>& oldTags,
+                              const SurfaceProjector& project, std::vector<Index>& movers, std::vector<Vec3>& target)
+{
+    if (!project) return 0;
+    const size_t n = mesh.points.size();
+    const DataArray* rank = findArray(mesh.pointData, "feature_rank");
+    const bool ranked = rank && rank->components == 1 && rank->size() == n;
+    const std::vector<char> several = onSeveralSurfaces(n, mesh.boundary, mesh.boundaryTags);
+    auto candidate = [&](size_t v) {
+        return flags[v] && oldTags[v] >= 0 && !several[v] && !(ranked && rank->values[v] > 1);
+    };
+    const std::vector<size_t> candidates = indicesWhere(n, candidate);
+    FilledArray<Vec3> onSurface;
+    resizeLarge(onSurface, candidates.size());
+    forEachIndex(candidates.size(), [&](size_t k) {
+        const size_t v = candidates[k];
+        onSurface[k] = project(mesh.points[v], oldTags[v]);
+    });
+    size_t added = 0;
+    for (size_t k = 0; k < candidates.size(); ++k)
+        if (onSurface[k] != mesh.points[candidates[k]]) {
+            movers.push_back(Index(candidates[k]));
+            target.push_back(onSurface[k]);
+            ++added;
+        }
+    return added;
 }
 
 /// For each of the @a count boundary quads in @a faceTags, the hex face (6 h + f) it is; the
@@ -750,7 +801,21 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     });
 
     clock.mark("sub-hexes");
-    projectWithoutInverting(out, nPoints, target, rep);
+    // New boundary vertices go onto their surface, and so do the flagged old ones: the
+    // contouring kept some off it (a coarse cell's vertex pulled toward its centre to keep its
+    // hex valid), and the smaller sub-hexes around them allow a smaller offset.
+    const std::vector<int> oldTags = oldSurfaceTags(mesh.pointData, nPoints, mesh.boundary, mesh.boundaryTags);
+    std::vector<Index> movers;
+    std::vector<Vec3> moverTargets;
+    for (size_t i : indicesWhere(nNew, [&](size_t i) { return target[i] != out.points[nPoints + i]; })) {
+        movers.push_back(Index(nPoints + i));
+        moverTargets.push_back(target[i]);
+    }
+    rep.projected = movers.size();
+    rep.oldProjected = addSettlingOldVertices(mesh, flags, oldTags, project, movers, moverTargets);
+    const FilledArray<char> limited = projectWithoutInverting(out, movers, moverTargets);
+    rep.projectionLimited = countWhere(rep.projected, [&](size_t i) { return limited[i] != 0; });
+    rep.oldProjectionLimited = countWhere(rep.oldProjected, [&](size_t k) { return limited[rep.projected + k] != 0; });
     clock.mark("projection");
 
     // Boundary quads: the refined faces of each boundary quad's hex.
@@ -782,7 +847,7 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     clock.mark("boundary quads");
     out.pointData = extendPointData(mesh.pointData, nPoints, fresh,
                                     [&](size_t i) { return hexStencil(fresh.record(i), mesh.hexes); }, newTags,
-                                    oldSurfaceTags(mesh.pointData, nPoints, mesh.boundary, mesh.boundaryTags));
+                                    oldTags);
     out.cellData = repeatCellData(mesh.cellData, nHex, hexOffsets);
     clock.mark("point and cell data");
 

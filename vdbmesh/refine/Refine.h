@@ -14,10 +14,14 @@
 /// New vertices are placed by (bi/tri)linear interpolation of the element's corners in its
 /// parametric cell. New vertices on the boundary, i.e. on a boundary quad of the hex mesh or on
 /// an edge of one (decided from the boundary quads, not from the corners' flags or positions),
-/// are then moved onto their surface by the caller's projector. In a hex mesh a move is
-/// shortened (halved, up to three times, then dropped) where it would push a sub-hex's worst
-/// scaled corner Jacobian below min(0.05, half its value before the move): dual-contouring meshes
-/// have thin boundary hexes whose thirds a full move could invert.
+/// are then moved onto their surface by the caller's projector. In a hex mesh, so are the
+/// flagged old boundary vertices on a smooth patch of one surface that lie off it: the
+/// contouring pulls a vertex toward its cell centre where its hex would be invalid on the
+/// surface (a coarse cell at a convex corner, up to half the cell away), and the sub-hexes
+/// around it, a third the size, need a smaller offset. A move is shortened (halved, up to
+/// three times, then dropped) where it would push a sub-hex's worst scaled corner Jacobian
+/// below min(0.05, half its value before the move): dual-contouring meshes have thin boundary
+/// hexes whose thirds a full move could invert.
 ///
 /// A vertex shared by several elements (on an edge or a face) is created once: it is keyed by
 /// the global ids of the edge / face it lies on and its lattice position there, and vertices are
@@ -49,6 +53,8 @@ struct RefineReport {
     int passes = 0;                    ///< conversion passes over all hexes (the last changes nothing)
     size_t projected = 0;              ///< new boundary vertices the projector moved (hexes)
     size_t projectionLimited = 0;      ///< of those, moves shortened or dropped to keep sub-hexes valid
+    size_t oldProjected = 0;           ///< flagged old boundary vertices off their surface, projected too
+    size_t oldProjectionLimited = 0;   ///< of those, moves shortened or dropped
     StageTimes times;                  ///< wall-clock seconds per step of the pass
 };
 
@@ -59,7 +65,8 @@ struct RefineReport {
 ///                 the admissible flags actually refined
 /// @param project  moves new boundary vertices onto their surface (may be empty)
 /// @param report   optional statistics
-/// @return the refined mesh. Old vertices keep their index and position; new ones follow.
+/// @return the refined mesh. Old vertices keep their index, and their position unless they
+///   are flagged boundary vertices off their surface (see above); new ones follow.
 ///   Boundary quads are rebuilt from the refined boundary faces, each carrying its parent's
 ///   tag. Point data: "surface" is kept for old vertices and set for new ones (the tag of the
 ///   boundary quad / edge they lie on, the smallest if several; -1 inside); it is created from

@@ -14,13 +14,18 @@ namespace vdbmesh {
 
 namespace {
 
+/// Band searches (searchTowardBand) per projection at most.
+constexpr int kBandSearches = 3;
+
 /// What the projector closure owns: the grid (so the domain's raw pointer stays valid), the
-/// domain, and one sampler per thread (a sampler holds a grid accessor, which is not shareable).
+/// domain, and per thread a sampler and an accessor (neither is shareable).
 struct ProjectorState {
     openvdb::FloatGrid::ConstPtr grid;
     contour::Domain domain;
     tbb::enumerable_thread_specific<std::unique_ptr<contour::DomainSampler>> samplers;
-    double tolerance = 0; ///< world units: 1e-4 of a voxel
+    tbb::enumerable_thread_specific<std::unique_ptr<openvdb::FloatGrid::ConstAccessor>> accessors;
+    double tolerance = 0;  ///< world units: 1e-4 of a voxel
+    bool levelSet = false; ///< a narrow-band level set (a scan's inactive voxels are data, not "far")
 
     contour::DomainSampler& sampler()
     {
@@ -28,7 +33,69 @@ struct ProjectorState {
         if (!s) s = std::make_unique<contour::DomainSampler>(domain);
         return *s;
     }
+
+    /// Whether the trilinear stencil at @a index touches an inactive voxel of surface @a tag's
+    /// level set: beyond its narrow band (or at its edge), where the interpolant is flat or
+    /// bent toward the background value. Never for an analytic surface or a scan.
+    bool beyondBand(int tag, const Vec3& index)
+    {
+        if (!levelSet || domain.terms[tag].kind != contour::Term::Kind::Grid) return false;
+        auto& a = accessors.local();
+        if (!a) a = std::make_unique<openvdb::FloatGrid::ConstAccessor>(grid->getConstAccessor());
+        const openvdb::Coord c = openvdb::Coord::floor(index);
+        for (int i = 0; i < 8; ++i)
+            if (!a->isValueOn(c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1))) return true;
+        return false;
+    }
 };
+
+/// Beyond a level set's narrow band its interpolant is flat (the background value): no
+/// gradient points to the surface. From such a point @a x (value @a g), samples in the 26
+/// directions of a cube's neighbours at 1 to kBandSearchVoxels voxels (the nearest radius
+/// first) find where the band begins, the sample of the smallest |value| at the first radius
+/// that lowers it. That sample may lie off to the side (the directions are 27 degrees apart
+/// at most), so @a x moves along the band's gradient there instead, by as much as the sample
+/// lies along it, when that lowers |value| too; else to the sample. Returns whether it moved.
+bool searchTowardBand(const contour::DomainSampler& sampler, const contour::Domain& domain, int tag, Vec3& x,
+                      double& g)
+{
+    constexpr int kBandSearchVoxels = 4;
+    const Vec3 at = domain.worldToIndex(x);
+    for (int radius = 1; radius <= kBandSearchVoxels; ++radius) {
+        Vec3 best = at;
+        double bestValue = g;
+        for (int i = -1; i <= 1; ++i)
+            for (int j = -1; j <= 1; ++j)
+                for (int k = -1; k <= 1; ++k) {
+                    if (!i && !j && !k) continue;
+                    const Vec3 d(i, j, k);
+                    const Vec3 y = at + d * (double(radius) / d.length());
+                    const double gy = sampler.value(tag, y);
+                    if (std::isfinite(gy) && std::abs(gy) < std::abs(bestValue)) {
+                        best = y;
+                        bestValue = gy;
+                    }
+                }
+        if (!(std::abs(bestValue) < std::abs(g))) continue;
+        const Vec3 sample = domain.indexToWorld(best);
+        Vec3 normal = sampler.worldGradient(tag, best);
+        const double length = normal.length();
+        if (length > 0) {
+            normal /= length;
+            const Vec3 along = x + normal * (sample - x).dot(normal);
+            const double ga = sampler.value(tag, domain.worldToIndex(along));
+            if (std::isfinite(ga) && std::abs(ga) < std::abs(g)) {
+                x = along;
+                g = ga;
+                return true;
+            }
+        }
+        x = sample;
+        g = bestValue;
+        return true;
+    }
+    return false;
+}
 
 } // namespace
 
@@ -38,6 +105,7 @@ SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions&
     state->grid = volume.grid;
     state->domain = contour::makeDomain(volume, options, /*hexMesh=*/true);
     state->tolerance = 1e-4 * std::cbrt(std::abs(state->domain.jacobian.det()));
+    state->levelSet = volume.grid->getGridClass() == openvdb::GRID_LEVEL_SET;
     return [state](const Vec3& point, int tag) -> Vec3 {
         if (tag < 0 || tag >= int(state->domain.terms.size())) return point;
         contour::DomainSampler& sampler = state->sampler();
@@ -45,8 +113,19 @@ SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions&
         Vec3 x = point;
         double g = sampler.value(tag, domain.worldToIndex(x));
         // Newton steps on g along its gradient; a step that makes |g| larger (far from the
-        // narrow band, where the interpolant is flat) is halved instead of taken.
+        // narrow band, where the interpolant is flat) is halved instead of taken. From beyond
+        // the band the point first searches its way to it (a few times at most), and the
+        // steps go on from there.
+        int searches = 0;
         for (int step = 0; step < 10 && std::abs(g) > state->tolerance; ++step) {
+            // Beyond the band the gradient is that of the flat background, not a way to the
+            // surface.
+            if (searches < kBandSearches && state->beyondBand(tag, domain.worldToIndex(x)) &&
+                searchTowardBand(sampler, domain, tag, x, g)) {
+                ++searches;
+                step = -1; // the Newton steps start over from the band
+                continue;
+            }
             const Vec3 grad = sampler.worldGradient(tag, domain.worldToIndex(x));
             const double g2 = grad.lengthSqr();
             if (!(g2 > 1e-24)) break;

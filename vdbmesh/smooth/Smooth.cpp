@@ -86,6 +86,18 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                               std::to_string(options.featureFloor) + " (weak features: " +
                               std::to_string(std::max(options.featureFloor, options.targetScaledJacobian)) +
                               ") slid on their surface");
+        if (options.moveBoundary) {
+            // The first settle ran on the unsmoothed mesh, where many boundary vertices could go
+            // only part of the way (their interior neighbours not yet moved); the optimizer's
+            // candidates are projected, but a vertex off its surface only gets there if a whole
+            // move pays off. Now the interior has made room: settle again, as the tether rounds
+            // do (no element under the scaled Jacobian target unless it already was, none over
+            // the condition target), so their gains stay.
+            const size_t resettled = improver.settleOnSurface(&options.targetScaledJacobian);
+            if (resettled)
+                r.notes.push_back("optimization: " + std::to_string(resettled) +
+                                  " boundary vertices moved (toward) onto their surface at the end");
+        }
         r.tethered = improver.tethered();
         if (r.tethered)
             r.notes.push_back("optimization: " + std::to_string(r.tethered) +
