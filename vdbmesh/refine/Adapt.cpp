@@ -260,7 +260,7 @@ void addRegionOfInterest(RefineCriteria& criteria, const std::string& spec)
     }
 }
 
-double featureError(const Volume& volume, double iso, const Vec3& point, double size)
+double featureError(const Volume& volume, double iso, const Vec3& point, double size, double stopAbove)
 {
     const auto& xform = volume.grid->transform();
     const Vec3 c = xform.worldToIndex(point);
@@ -317,6 +317,7 @@ double featureError(const Volume& volume, double iso, const Vec3& point, double 
     double worst = 0.0;
     // Voxel by voxel within each block; the max does not depend on the order.
     blocks.forEachBlock(a, b, [&](const openvdb::Coord& from, const openvdb::Coord& to) {
+        if (worst > stopAbove) return; // the answer is known
         double blockWorst = worst; // a local the compiler keeps in a register
         const int n = to.z() - from.z() + 1;
         for (int x = from.x(); x <= to.x(); ++x)
@@ -377,7 +378,7 @@ std::vector<char> flagVertices(const std::vector<Vec3>& points, const std::vecto
             switch (criteria.kind) {
             case RefineCriteria::Kind::None: break;
             case RefineCriteria::Kind::Feature:
-                flag = onBoundary[v] && featureError(volume, iso, x, sizes[v]) > criteria.eps;
+                flag = onBoundary[v] && featureError(volume, iso, x, sizes[v], criteria.eps) > criteria.eps;
                 break;
             case RefineCriteria::Kind::Roi:
                 for (const RoiBox& b : criteria.boxes)

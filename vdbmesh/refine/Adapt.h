@@ -13,6 +13,7 @@
 #include <openvdb/openvdb.h>
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -61,8 +62,11 @@ std::vector<char> flagVertices(const std::vector<Vec3>& points, const std::vecto
 /// |F(p) - T(p)| / |grad F(p)| (in voxels) over the grid points p in the cube near the
 /// isosurface, T the trilinear interpolant of F at the cube's corners. For a narrow-band level
 /// set whose band does not reach a corner, T is F's tangent plane at @a point instead (see
-/// Adapt.cpp: the band holds no values there).
-double featureError(const Volume& volume, double iso, const Vec3& point, double size);
+/// Adapt.cpp: the band holds no values there). With @a stopAbove, it returns as soon as the
+/// error is known to exceed it (a value above it, not necessarily the largest): the refinement
+/// flags only ask whether the error exceeds eps.
+double featureError(const Volume& volume, double iso, const Vec3& point, double size,
+                    double stopAbove = std::numeric_limits<double>::infinity());
 
 struct AdaptReport {
     int passes = 0;                  ///< refinement passes done
