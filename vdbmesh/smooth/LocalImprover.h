@@ -139,6 +139,7 @@ public:
                 mRelaxed[v] = Kind::Surface;
         mClasses = colourVertices(model.elements(), mIncident, mRelaxed);
         mStep.assign(points.size(), 0.25);
+        mTouched.assign(points.size(), 0);
     }
 
     size_t colours() const { return mClasses.size(); }
@@ -262,11 +263,10 @@ public:
             std::vector<char> active(mPoints.size(), 0);
             const auto& elements = mModel.elements();
             const double weakFloor = std::max(mOptions.featureFloor, mOptions.targetScaledJacobian);
+            scoreElements();
             for (size_t e = 0; e < elements.size(); ++e) {
-                LocalEval ev;
-                mModel.score(e, [&](Index u) -> const Vec3& { return mPoints[u]; }, ScoreParams{}, ev);
-                if (ev.minScaled >= weakFloor) continue;
-                const bool all = ev.minScaled < mOptions.featureFloor;
+                if (mElementScaled[e] >= weakFloor) continue;
+                const bool all = mElementScaled[e] < mOptions.featureFloor;
                 bool any = false;
                 for (Index v : elements[e]) {
                     if (!all && !(v < mWeak.size() && mWeak[v])) continue;
@@ -427,14 +427,14 @@ private:
         mTether.assign(mPoints.size(), 0.0);
         mEverTethered.resize(mPoints.size(), 0);
         size_t count = 0;
+        scoreElements();
         for (size_t e = 0; e < elements.size(); ++e) {
             bool weakCorner = false;
             for (Index v : elements[e]) weakCorner = weakCorner || (v < mWeak.size() && mWeak[v]);
-            LocalEval ev;
-            mModel.score(e, [&](Index u) -> const Vec3& { return mPoints[u]; }, ScoreParams{}, ev);
+            const double scaled = mElementScaled[e];
             // Under the feature floor every feature gives way, as in optimize().
-            const bool all = ev.minScaled < mOptions.featureFloor;
-            if (!all && (!weakCorner || ev.minScaled >= mOptions.targetScaledJacobian)) continue;
+            const bool all = scaled < mOptions.featureFloor;
+            if (!all && (!weakCorner || scaled >= mOptions.targetScaledJacobian)) continue;
             for (Index v : elements[e]) {
                 const bool may = all ? mStrict[v] != Kind::Free && mTag[v] >= 0 : mayLeaveSurface(v);
                 if (!may || mTether[v] > 0) continue;
@@ -465,7 +465,10 @@ private:
         double firstGain = 0;
         for (int pass = 0; pass < budget; ++pass) {
             std::vector<char> moved;
-            updateBounds();
+            // After the first pass only the elements around a vertex that moved have changed.
+            if (pass == 0) scoreElements();
+            else rescoreTouchedElements();
+            boundsFromScores();
             // Worst-first lifts the worst corners: a vertex whose corners all lie kWorstBand
             // above the mesh's worst weighs under exp(-sharpness * band) of it in the energy;
             // under kWorstAbove its moves still lift the poorer elements.
@@ -709,17 +712,63 @@ private:
     /// The mesh's worst scaled Jacobian and condition number, the bounds of the shaping moves.
     void updateBounds()
     {
-        const auto& elements = mModel.elements();
+        scoreElements();
+        boundsFromScores();
+    }
+
+    /// Scores every element into mElementScaled and mElementCondition (Verdict points), and
+    /// clears the marks of the vertices moved since (see rescoreTouchedElements).
+    void scoreElements()
+    {
+        const size_t count = mModel.elements().size();
+        mElementScaled.resize(count);
+        mElementCondition.resize(count);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t e = r.begin(); e != r.end(); ++e) scoreElement(e);
+        });
+        std::fill(mTouched.begin(), mTouched.end(), 0);
+    }
+
+    /// Scores again only the elements around the vertices moved since the last scoring (marked
+    /// in mTouched by improveVertex): the others kept their points and their scores.
+    void rescoreTouchedElements()
+    {
+        std::vector<char> stale(mElementScaled.size(), 0);
+        std::vector<Index> list;
+        for (size_t v = 0; v < mTouched.size(); ++v) {
+            if (!mTouched[v]) continue;
+            mTouched[v] = 0;
+            for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
+                if (!stale[*e]) {
+                    stale[*e] = 1;
+                    list.push_back(*e);
+                }
+        }
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) scoreElement(list[i]);
+        });
+    }
+
+    /// The scores of element @a e at the current points (as measureQuality's Verdict points).
+    void scoreElement(size_t e)
+    {
+        LocalEval ev;
+        mModel.score(e, [&](Index u) -> const Vec3& { return mPoints[u]; }, ScoreParams{}, ev);
+        mElementScaled[e] = ev.minScaled;
+        mElementCondition[e] = ev.maxCondition;
+    }
+
+    /// mFloorScaled and mCeilingCondition from the element scores (a minimum and a maximum: the
+    /// same for any split among threads).
+    void boundsFromScores()
+    {
         using Pair = std::pair<double, double>;
         const Pair worst = tbb::parallel_reduce(
-            tbb::blocked_range<size_t>(0, elements.size()), Pair(std::numeric_limits<double>::max(), 0.0),
+            tbb::blocked_range<size_t>(0, mElementScaled.size()), Pair(std::numeric_limits<double>::max(), 0.0),
             [&](const tbb::blocked_range<size_t>& r, Pair w) {
-                auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
                 for (size_t e = r.begin(); e != r.end(); ++e) {
-                    LocalEval ev;
-                    mModel.score(e, at, ScoreParams{}, ev);
-                    w.first = std::min(w.first, ev.minScaled);
-                    w.second = std::max(w.second, ev.maxCondition);
+                    w.first = std::min(w.first, mElementScaled[e]);
+                    w.second = std::max(w.second, mElementCondition[e]);
                 }
                 return w;
             },
@@ -864,6 +913,7 @@ private:
         // kept move counts (a sliver's repair is a move on the scale of its thickness).
         const double distance = (x - mPoints[v]).length();
         mPoints[v] = x;
+        mTouched[v] = 1;
         mGain[v] = startEnergy - state.energy;
         return untangling || distance > mOptions.activeMove * h;
     }
@@ -895,6 +945,9 @@ private:
     double mWorstSkip = 2.0; ///< worst-first: vertices whose corners are all above this stay
     std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
     std::vector<double> mGain; ///< per vertex, in a pass: the energy its move took off
+    std::vector<char> mTouched; ///< per vertex: moved by improveVertex since the elements were scored
+    /// Per element, at its last scoring: its smallest scaled Jacobian and largest condition number.
+    std::vector<double> mElementScaled, mElementCondition;
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)
     std::vector<double> mTether; ///< per vertex, in the tether phase: how far it may leave its surface
     size_t mTetheredCount = 0;    ///< vertices tethered in any round
