@@ -82,6 +82,65 @@ struct Domain {
 /// Builds the domain of @a options over @a volume (throws InputError for impossible requests).
 Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexMesh);
 
+/// A grid's trilinear samples at a point and half a voxel either way along each axis (a value
+/// and its central-difference gradient: DomainSampler::worldGradient, surfaceDeviation). The
+/// seven samples' corners lie in one 3x3x3 block of voxels, read once (27 reads instead of 56);
+/// each sample is BoxSampler's own interpolation of its eight corners, so it has
+/// BoxSampler::sample's bits.
+class HalfVoxelStencil {
+public:
+    using Accessor = openvdb::FloatGrid::ConstAccessor;
+
+    /// int(std::floor(x)) for x in int's range, without a libm call (the baseline x86-64
+    /// target has no rounding instruction).
+    static int floorToInt(double x)
+    {
+        const int i = int(x);
+        return i - int(x < double(i));
+    }
+    static openvdb::Vec3i floorOf(const Vec3& v)
+    {
+        return openvdb::Vec3i(floorToInt(v.x()), floorToInt(v.y()), floorToInt(v.z()));
+    }
+
+    void read(const Accessor& acc, const Vec3& index)
+    {
+        mStart = openvdb::Coord(floorOf(index - Vec3(0.5)));
+        const openvdb::FloatTree::LeafNodeType* leaf = acc.probeConstLeaf(mStart);
+        const openvdb::Coord local = mStart - (leaf ? leaf->origin() : openvdb::Coord());
+        const bool inLeaf = leaf && local.x() <= 5 && local.y() <= 5 && local.z() <= 5;
+        for (int x = 0; x < 3; ++x)
+            for (int y = 0; y < 3; ++y)
+                for (int z = 0; z < 3; ++z)
+                    mValues[x][y][z] = inLeaf ? leaf->getValue(local.offsetBy(x, y, z))
+                                              : acc.getValue(mStart.offsetBy(x, y, z));
+        mAcc = &acc;
+    }
+
+    /// BoxSampler::sample at @a index, which must be one of the seven points of read()'s.
+    float sample(const Vec3& index) const
+    {
+        const openvdb::Vec3i base = floorOf(index);
+        const openvdb::Vec3R uvw = index - base;
+        const openvdb::Coord o = openvdb::Coord(base) - mStart;
+        float data[2][2][2];
+        const bool inside = o.x() >= 0 && o.y() >= 0 && o.z() >= 0 && o.x() <= 1 && o.y() <= 1 && o.z() <= 1;
+        if (inside) {
+            for (int x = 0; x < 2; ++x)
+                for (int y = 0; y < 2; ++y)
+                    for (int z = 0; z < 2; ++z) data[x][y][z] = mValues[o.x() + x][o.y() + y][o.z() + z];
+        } else {
+            openvdb::tools::BoxSampler::getValues(data, *mAcc, openvdb::Coord(base));
+        }
+        return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
+    }
+
+private:
+    openvdb::Coord mStart;
+    float mValues[3][3][3];
+    const Accessor* mAcc = nullptr;
+};
+
 /// Samples a Domain; holds its own grid accessor, so make one per thread.
 class DomainSampler {
 public:
@@ -119,13 +178,13 @@ public:
             return len > 0 ? d / len : Vec3(0.0);
         }
         // Central differences of the trilinear interpolant, half a voxel each way.
+        mStencil.read(mAccessor, fineIndex);
         Vec3 g;
         for (int a = 0; a < 3; ++a) {
             Vec3 lo = fineIndex, hi = fineIndex;
             lo[a] -= 0.5;
             hi[a] += 0.5;
-            g[a] = openvdb::tools::BoxSampler::sample(mAccessor, hi) -
-                   openvdb::tools::BoxSampler::sample(mAccessor, lo);
+            g[a] = mStencil.sample(hi) - mStencil.sample(lo);
         }
         return (mDomain.inverseTranspose * g) * t.sign;
     }
@@ -227,6 +286,7 @@ private:
     const Domain& mDomain;
     openvdb::FloatGrid::ConstAccessor mAccessor;
     mutable LeafBlock<openvdb::FloatTree> mBlock; ///< gridCorners' leaf neighbourhood
+    mutable HalfVoxelStencil mStencil;            ///< worldGradient's samples
     mutable bool mBlockRead = false;
 };
 

@@ -138,68 +138,6 @@ std::vector<double> gridIsovalues(const Volume& volume, const ContourOptions& op
 
 } // namespace
 
-namespace {
-
-/// A grid's trilinear samples at a point and half a voxel either way along each axis (the value
-/// and the central-difference gradient of surfaceDeviation). The seven samples' corners lie in
-/// one 3x3x3 block of voxels, read once (27 reads instead of 56); each sample is BoxSampler's
-/// own interpolation of its eight corners, so it has BoxSampler::sample's bits.
-class HalfVoxelStencil {
-public:
-    using Accessor = openvdb::FloatGrid::ConstAccessor;
-
-    /// int(std::floor(x)) for x in int's range, without a libm call (the baseline x86-64
-    /// target has no rounding instruction).
-    static int floorToInt(double x)
-    {
-        const int i = int(x);
-        return i - int(x < double(i));
-    }
-    static openvdb::Vec3i floorOf(const Vec3& v)
-    {
-        return openvdb::Vec3i(floorToInt(v.x()), floorToInt(v.y()), floorToInt(v.z()));
-    }
-
-    void read(const Accessor& acc, const Vec3& index)
-    {
-        mStart = Coord(floorOf(index - Vec3(0.5)));
-        const openvdb::FloatTree::LeafNodeType* leaf = acc.probeConstLeaf(mStart);
-        const Coord local = mStart - (leaf ? leaf->origin() : Coord());
-        const bool inLeaf = leaf && local.x() <= 5 && local.y() <= 5 && local.z() <= 5;
-        for (int x = 0; x < 3; ++x)
-            for (int y = 0; y < 3; ++y)
-                for (int z = 0; z < 3; ++z)
-                    mValues[x][y][z] = inLeaf ? leaf->getValue(local.offsetBy(x, y, z))
-                                              : acc.getValue(mStart.offsetBy(x, y, z));
-        mAcc = &acc;
-    }
-
-    /// BoxSampler::sample at @a index, which must be one of the seven points of read()'s.
-    double sample(const Vec3& index) const
-    {
-        const openvdb::Vec3i base = floorOf(index);
-        const openvdb::Vec3R uvw = index - base;
-        const Coord o = Coord(base) - mStart;
-        float data[2][2][2];
-        const bool inside = o.x() >= 0 && o.y() >= 0 && o.z() >= 0 && o.x() <= 1 && o.y() <= 1 && o.z() <= 1;
-        if (inside) {
-            for (int x = 0; x < 2; ++x)
-                for (int y = 0; y < 2; ++y)
-                    for (int z = 0; z < 2; ++z) data[x][y][z] = mValues[o.x() + x][o.y() + y][o.z() + z];
-        } else {
-            openvdb::tools::BoxSampler::getValues(data, *mAcc, Coord(base));
-        }
-        return double(openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw));
-    }
-
-private:
-    Coord mStart;
-    float mValues[3][3][3];
-    const Accessor* mAcc = nullptr;
-};
-
-} // namespace
-
 double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh)
 {
     const openvdb::FloatGrid& grid = *volume.grid;
@@ -216,14 +154,14 @@ double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh)
         auto deviation = [&](const Vec3& world) {
             const Vec3 i = xform.worldToIndex(world);
             stencil.read(acc, i);
-            const double f = stencil.sample(i);
+            const double f = double(stencil.sample(i));
             if (levelSet && std::abs(f) >= 0.9 * band) return beyondBand;
             Vec3 g;
             for (int a = 0; a < 3; ++a) {
                 Vec3 lo = i, hi = i;
                 lo[a] -= 0.5;
                 hi[a] += 0.5;
-                g[a] = stencil.sample(hi) - stencil.sample(lo);
+                g[a] = double(stencil.sample(hi)) - double(stencil.sample(lo));
             }
             const double slope = map.applyIJT(g, world).length();
             if (!(slope > 0)) return beyondBand;
