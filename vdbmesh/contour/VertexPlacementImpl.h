@@ -67,18 +67,14 @@ size_t markInvalid(const CellVertices& cells, const Validity& valid, const Index
 template <typename Validity>
 IndexList touching(const IndexList& elements, const Validity& valid, const Marks& marks)
 {
-    const size_t chunk = size_t(1) << 14;
-    std::vector<std::vector<size_t>> parts((elements.size() + chunk - 1) / chunk);
-    tbb::parallel_for(size_t(0), parts.size(), [&](size_t c) {
-        for (size_t i = c * chunk, end = std::min(elements.size(), i + chunk); i < end; ++i) {
-            const size_t e = elements[i];
-            bool hit = false;
-            valid.vertices(e, [&](Index v) { hit |= marks[v]; });
-            if (hit) parts[c].push_back(e);
-        }
-    });
     IndexList out;
-    for (const auto& p : parts) out.list.insert(out.list.end(), p.begin(), p.end());
+    out.list = indicesWhere(elements.size(), [&](size_t i) {
+        bool hit = false;
+        valid.vertices(elements[i], [&](Index v) { hit |= marks[v]; });
+        return hit;
+    });
+    // Positions in @a elements to the elements themselves (still in order).
+    forEachIndex(out.list.size(), [&](size_t k) { out.list[k] = elements[out.list[k]]; });
     out.count = out.list.size();
     return out;
 }
