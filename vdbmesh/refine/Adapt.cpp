@@ -228,9 +228,7 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
         RefineReport refined;
         mesh = refineOnce(mesh, flags, &refined);
         for (const auto& step : refined.times.stages) r.times.add(step.first, step.second);
-        flagged = 0;
-        for (char f : flags) flagged += f != 0;
-        r.flagged.push_back(flagged);
+        r.flagged.push_back(refined.flaggedAfterConversion);
         ++r.passes;
     }
     r.elementsAfter = elements(mesh).size();

@@ -117,6 +117,26 @@ size_t countFlags(const std::vector<char>& flags)
     return size_t(std::count_if(flags.begin(), flags.end(), [](char f) { return f != 0; }));
 }
 
+/// Bit c set when corner c of @a element is flagged: the pattern that picks its template.
+template <size_t N>
+std::uint8_t flaggedCorners(const std::array<Index, N>& element, const std::vector<char>& flags)
+{
+    std::uint8_t pattern = 0;
+    for (size_t c = 0; c < N; ++c)
+        if (flags[element[c]]) pattern |= std::uint8_t(1u << c);
+    return pattern;
+}
+
+/// Each element's template, @a templateOf(its flagged corners).
+template <typename Element, typename Template>
+std::vector<const Template*> templatesOf(const std::vector<Element>& elements, const std::vector<char>& flags,
+                                         const Template& (*templateOf)(std::uint8_t))
+{
+    std::vector<const Template*> tmpl(elements.size());
+    forEachIndex(elements.size(), [&](size_t e) { tmpl[e] = &templateOf(flaggedCorners(elements[e], flags)); });
+    return tmpl;
+}
+
 /// The (axis, value) plane of each face of the unit hex, in kHexFaces order.
 const std::array<std::pair<int, int>, 6>& facePlanes()
 {
@@ -463,9 +483,7 @@ int convertFlags(const std::vector<Hex>& hexes, std::vector<char>& flags)
         tbb::parallel_for(tbb::blocked_range<size_t>(0, hexes.size()),
                           [&](const tbb::blocked_range<size_t>& r) {
             for (size_t h = r.begin(); h != r.end(); ++h) {
-                std::uint8_t pattern = 0;
-                for (int c = 0; c < 8; ++c)
-                    if (flags[hexes[h][c]]) pattern |= std::uint8_t(1u << c);
+                const std::uint8_t pattern = flaggedCorners(hexes[h], flags);
                 const std::uint8_t add = table[pattern] & std::uint8_t(~pattern);
                 if (!add) continue;
                 for (int c = 0; c < 8; ++c)
@@ -726,16 +744,7 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     rep.flaggedAfterConversion = countFlags(flags);
     clock.mark("flag conversion");
 
-    // Templates per hex.
-    std::vector<const HexTemplate*> tmpl(nHex);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nHex), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t h = r.begin(); h != r.end(); ++h) {
-            std::uint8_t pattern = 0;
-            for (int c = 0; c < 8; ++c)
-                if (flags[mesh.hexes[h][c]]) pattern |= std::uint8_t(1u << c);
-            tmpl[h] = &hexTemplate(pattern);
-        }
-    });
+    const std::vector<const HexTemplate*> tmpl = templatesOf(mesh.hexes, flags, hexTemplate);
 
     // New points: the template points of every hex past its corners (a slot each), sorted and
     // unique.
@@ -875,15 +884,7 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
     rep.flaggedIn = rep.flaggedAfterConversion = countFlags(flags);
     rep.passes = 0;
 
-    std::vector<const QuadTemplate*> tmpl(nQuad);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nQuad), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t q = r.begin(); q != r.end(); ++q) {
-            std::uint8_t pattern = 0;
-            for (int c = 0; c < 4; ++c)
-                if (flags[mesh.quads[q][c]]) pattern |= std::uint8_t(1u << c);
-            tmpl[q] = &quadTemplate(pattern);
-        }
-    });
+    const std::vector<const QuadTemplate*> tmpl = templatesOf(mesh.quads, flags, quadTemplate);
 
     std::vector<size_t> slotOffsets;
     const NewPoints fresh = templatePoints(
