@@ -93,7 +93,9 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
             // move pays off. Now the interior has made room: settle again, as the tether rounds
             // do (no element under the scaled Jacobian target unless it already was, none over
             // the condition target), so their gains stay.
+            StageClock settleClock(&r.times);
             const size_t resettled = improver.settleOnSurface(&options.targetScaledJacobian);
+            settleClock.mark("final settle");
             if (resettled)
                 r.notes.push_back("optimization: " + std::to_string(resettled) +
                                   " boundary vertices moved (toward) onto their surface at the end");

@@ -29,7 +29,10 @@
 /// passes (quality before creases on noisy scans; a CAD part meeting the floor keeps them).
 /// Last, where a fan of boundary quads is too bent or folded for a good hex corner on it (a thin
 /// tip, a noisy fold), its vertices may leave the surface within SmoothOptions::surfaceTether
-/// and come back as far as the quality allows. Vertices are processed in colour
+/// and come back as far as the quality allows. Then every boundary vertex still off its
+/// surface settles toward it once more (the first settle, on the unsmoothed mesh, could take
+/// many only part of the way), as far as no element drops under targetScaledJacobian (unless it
+/// already was) or rises over targetCondition. Vertices are processed in colour
 /// classes (greedy colouring in vertex order; no two vertices of one colour share an element),
 /// each class in parallel, so results do not depend on the thread count.
 ///
