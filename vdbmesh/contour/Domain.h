@@ -27,7 +27,8 @@ inline openvdb::Coord fine(const openvdb::Coord& c, int stride)
 /// Trilinear interpolation of the values @a v at the corners of a unit cell (corner i at offset
 /// (i&1, i>>1&1, i>>2&1)) at local position @a f in [0,1]^3; the exact gradient of that
 /// interpolant (in the cell's index space) goes to @a gradient.
-inline double trilinear(const double v[8], const Vec3& f, Vec3& gradient)
+/// (Always inlined: it runs for every crossing, and a call spills the caller's QEF sums.)
+[[gnu::always_inline]] inline double trilinear(const double v[8], const Vec3& f, Vec3& gradient)
 {
     const double x = f.x(), y = f.y(), z = f.z();
     // Differences along x on the four x-edges, then blended in y and z.
