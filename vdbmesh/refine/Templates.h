@@ -33,6 +33,18 @@
 /// so 19 / 39 are not the templates the authors implemented (a miscount in the text, as the
 /// corner and full templates' 7 and 56 agree with the code). The interior points used here,
 /// like theirs, keep every sub-hex convex-cornered.
+///
+/// Nor can an edge template of 11 valid hexes have 19 (in thirds, edge y = z = 0 refined): no
+/// hex holds two coplanar faces, so the 14 boundary quads of faces y = 0 and z = 0 need 11
+/// hexes at least, and 11 only as 3 cubes along the edge (each holding its two small quads)
+/// and 8 "wing" hexes, one on each remaining quad of those faces. A cube's two far corners
+/// (i, 1, 1) lie off the cube's faces (else a cube would hold a vertex twice or two coplanar
+/// faces): 2 interior points. The wing hexes on the middle quads of the faces, over
+/// x in [1, 2], each share a face with the middle cube, so both have the cube's edge
+/// (1,1,1)-(2,1,1) in their top faces; no other of the 11 hexes reaches that edge, so the two
+/// top faces are one, whose other two corners are new interior points too: 4 at least.
+/// (Likewise the face template's centre hex over the first layer needs four new points above
+/// the layer's four interior ones.)
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
