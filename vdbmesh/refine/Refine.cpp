@@ -349,6 +349,8 @@ public:
     size_t size() const { return mRecords.size(); }
     PointRecord record(size_t i) const { return unpack(mRecords[i]); }
     Index idOfSlot(size_t slot) const { return mSlotIds[slot]; }
+    /// Frees the slots' ids once the elements are written (the point records stay).
+    void releaseSlotIds() { releaseLarge(mSlotIds); }
 
 private:
     /// A counting sort on the leading fields (kind, a >> shift), every pass parallel (a
@@ -468,33 +470,30 @@ struct FaceTags {
 };
 
 /// Jacobi-style conversion of hex corner flags to admissible patterns; returns the passes.
+/// Every pass reads the flags of the previous one and adds to a copy of them, then the flags
+/// take the vertices it added (most of the ~25 passes of a large mesh add a few).
 int convertFlags(const std::vector<Hex>& hexes, std::vector<char>& flags)
 {
     const auto& table = hexConversionTable();
     const size_t n = flags.size();
     std::unique_ptr<std::atomic<char>[]> next(new std::atomic<char>[n]);
+    forEachIndex(n, [&](size_t v) { next[v].store(flags[v], std::memory_order_relaxed); });
     int passes = 0;
     while (true) {
         ++passes;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) next[i].store(flags[i], std::memory_order_relaxed);
-        });
         std::atomic<bool> changed{false};
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, hexes.size()),
-                          [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t h = r.begin(); h != r.end(); ++h) {
-                const std::uint8_t pattern = flaggedCorners(hexes[h], flags);
-                const std::uint8_t add = table[pattern] & std::uint8_t(~pattern);
-                if (!add) continue;
-                for (int c = 0; c < 8; ++c)
-                    if (add & (1u << c)) next[hexes[h][c]].store(1, std::memory_order_relaxed);
-                changed.store(true, std::memory_order_relaxed);
-            }
-        });
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) flags[i] = next[i].load(std::memory_order_relaxed);
+        forEachIndex(hexes.size(), [&](size_t h) {
+            const std::uint8_t pattern = flaggedCorners(hexes[h], flags);
+            const std::uint8_t add = table[pattern] & std::uint8_t(~pattern);
+            if (!add) return;
+            for (int c = 0; c < 8; ++c)
+                if (add & (1u << c)) next[hexes[h][c]].store(1, std::memory_order_relaxed);
+            changed.store(true, std::memory_order_relaxed);
         });
         if (!changed.load()) return passes;
+        const std::vector<size_t> added =
+            indicesWhere(n, [&](size_t v) { return !flags[v] && next[v].load(std::memory_order_relaxed); });
+        forEachIndex(added.size(), [&](size_t k) { flags[added[k]] = 1; });
     }
 }
 
@@ -644,6 +643,47 @@ FilledArray<char> projectWithoutInverting(HexMesh& mesh, const std::vector<Index
     return limited;
 }
 
+/// Points and where the projector moves them: vertex ids (or new-point numbers), their targets.
+struct OnSurface {
+    std::vector<size_t> points;
+    FilledArray<Vec3> targets;
+};
+
+/// The new points on the boundary (@a newTags >= 0; new point i is vertex @a base + i of
+/// @a points) with their targets on their surfaces. Only those: the interior ones stay where
+/// they are, and a target for every new point was one of the pass's largest arrays.
+OnSurface projectOntoSurfaces(const std::vector<Vec3>& points, size_t base, const FilledArray<int>& newTags,
+                              const SurfaceProjector& project)
+{
+    OnSurface s;
+    if (!project) return s;
+    s.points = indicesWhere(newTags.size(), [&](size_t i) { return newTags[i] >= 0; });
+    resizeLarge(s.targets, s.points.size());
+    forEachIndex(s.points.size(), [&](size_t k) {
+        const size_t vertex = base + s.points[k];
+        s.targets[k] = project(points[vertex], newTags[s.points[k]]);
+        s.points[k] = vertex;
+    });
+    return s;
+}
+
+/// Appends the points of @a s that their projection moves (target != position in @a points),
+/// in order, to @a movers / @a target; returns how many.
+size_t appendMoved(const OnSurface& s, const std::vector<Vec3>& points, std::vector<Index>& movers,
+                   std::vector<Vec3>& target)
+{
+    const std::vector<size_t> moved =
+        indicesWhere(s.points.size(), [&](size_t k) { return s.targets[k] != points[s.points[k]]; });
+    const size_t first = movers.size();
+    movers.resize(first + moved.size());
+    target.resize(first + moved.size());
+    forEachIndex(moved.size(), [&](size_t j) {
+        movers[first + j] = Index(s.points[moved[j]]);
+        target[first + j] = s.targets[moved[j]];
+    });
+    return moved.size();
+}
+
 /// Per vertex of @a count, whether its boundary quads lie on more than one surface (an
 /// interval volume's rim: it stays where the contouring put it, on both).
 std::vector<char> onSeveralSurfaces(size_t count, const std::vector<Quad>& quads, const std::vector<int>& tags)
@@ -675,21 +715,14 @@ size_t addSettlingOldVertices(const HexMesh& mesh, const std::vector<char>& flag
     auto candidate = [&](size_t v) {
         return flags[v] && oldTags[v] >= 0 && !several[v] && !(ranked && rank->values[v] > 1);
     };
-    const std::vector<size_t> candidates = indicesWhere(n, candidate);
+    std::vector<size_t> candidates = indicesWhere(n, candidate);
     FilledArray<Vec3> onSurface;
     resizeLarge(onSurface, candidates.size());
     forEachIndex(candidates.size(), [&](size_t k) {
         const size_t v = candidates[k];
         onSurface[k] = project(mesh.points[v], oldTags[v]);
     });
-    size_t added = 0;
-    for (size_t k = 0; k < candidates.size(); ++k)
-        if (onSurface[k] != mesh.points[candidates[k]]) {
-            movers.push_back(Index(candidates[k]));
-            target.push_back(onSurface[k]);
-            ++added;
-        }
-    return added;
+    return appendMoved(OnSurface{std::move(candidates), std::move(onSurface)}, mesh.points, movers, target);
 }
 
 /// For each of the @a count boundary quads in @a faceTags, the hex face (6 h + f) it is; the
@@ -749,7 +782,7 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     // New points: the template points of every hex past its corners (a slot each), sorted and
     // unique.
     std::vector<size_t> slotOffsets;
-    const NewPoints fresh = templatePoints(
+    NewPoints fresh = templatePoints(
         nHex, tmpl, 8, nPoints,
         [&](size_t h, const auto& point) { return hexPointRecord(mesh.hexes[h], Index(h), point); }, slotOffsets,
         clock);
@@ -761,16 +794,14 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     const FaceTags faceTags(mesh.boundary, tagOf);
     clock.mark("boundary tags");
 
-    // Positions, tags and projection of the new points.
+    // Positions and tags of the new points, then the projections of those on the boundary.
     HexMesh out;
     out.surfaces = mesh.surfaces;
     reserveLarge(out.points, nPoints + nNew);
     out.points.assign(mesh.points.begin(), mesh.points.end());
     out.points.resize(nPoints + nNew);
     FilledArray<int> newTags;
-    FilledArray<Vec3> target; // projected positions, applied once the sub-hexes exist
     resizeLarge(newTags, nNew);
-    resizeLarge(target, nNew);
     forEachIndex(nNew, [&](size_t i) {
         const PointRecord rec = fresh.record(i);
         const Stencil stencil = hexStencil(rec, mesh.hexes);
@@ -785,8 +816,8 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
         }
         newTags[i] = tag;
         out.points[nPoints + i] = p;
-        target[i] = tag >= 0 && project ? project(p, tag) : p;
     });
+    const OnSurface onSurface = projectOntoSurfaces(out.points, nPoints, newTags, project);
     clock.mark("new points");
 
     // Sub-hexes.
@@ -816,10 +847,7 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     const std::vector<int> oldTags = oldSurfaceTags(mesh.pointData, nPoints, mesh.boundary, mesh.boundaryTags);
     std::vector<Index> movers;
     std::vector<Vec3> moverTargets;
-    for (size_t i : indicesWhere(nNew, [&](size_t i) { return target[i] != out.points[nPoints + i]; })) {
-        movers.push_back(Index(nPoints + i));
-        moverTargets.push_back(target[i]);
-    }
+    appendMoved(onSurface, out.points, movers, moverTargets);
     rep.projected = movers.size();
     rep.oldProjected = addSettlingOldVertices(mesh, flags, oldTags, project, movers, moverTargets);
     const FilledArray<char> limited = projectWithoutInverting(out, movers, moverTargets);
@@ -854,6 +882,7 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     });
 
     clock.mark("boundary quads");
+    fresh.releaseSlotIds(); // before the point data: their arrays can take its memory
     out.pointData = extendPointData(mesh.pointData, nPoints, fresh,
                                     [&](size_t i) { return hexStencil(fresh.record(i), mesh.hexes); }, newTags,
                                     oldTags);
