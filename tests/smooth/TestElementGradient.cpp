@@ -111,3 +111,35 @@ TEST(ElementGradient, CubeCornersAreStationaryForShape)
     auto at = [&](Index u) -> const Vec3& { return points[u]; };
     for (int m = 0; m < 8; ++m) EXPECT_LT(model.gradientPart(0, m, at, p).length(), 1e-12) << "corner " << m;
 }
+
+TEST(ElementGradient, EveryMovingPointAddsAtLeastOneToTheShapeEnergy)
+{
+    // The engine rejects a trial position early once what it has summed, plus at least 1 per
+    // Verdict point still to add (a condition number is never under 1, an inverted point weighs
+    // kInvertedEnergy), reaches the energy to beat: that floor must hold for any hex, inverted too.
+    std::mt19937 generator(11);
+    auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
+    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
+    const std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    ScoreParams p;
+    p.mode = Mode::Shape;
+    int inverted = 0;
+    for (double amplitude : {0.0, 0.05, 0.3, 0.8, 1.5}) {
+        for (int trial = 0; trial < 50; ++trial) {
+            std::vector<Vec3> points(kUnitCube, kUnitCube + 8);
+            for (Vec3& x : points)
+                for (int a = 0; a < 3; ++a) x[a] += amplitude * uniform();
+            auto at = [&](Index u) -> const Vec3& { return points[u]; };
+            for (int m = 0; m < 8; ++m) {
+                LocalEval ev;
+                bool flat = false;
+                model.scorePart(0, m, true, at, p, ev, flat);
+                inverted += flat;
+                EXPECT_GE(ev.energy, double(HexModel::kMovingPoints) * (1.0 - 1e-12))
+                    << "amplitude " << amplitude << " corner " << m;
+            }
+        }
+    }
+    EXPECT_GT(inverted, 50); // the strong distortions do invert
+}

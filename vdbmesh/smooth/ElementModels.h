@@ -8,11 +8,22 @@
 #include "vdbmesh/smooth/LocalImprover.h"
 #include "vdbmesh/smooth/PointEnergy.h"
 
+#include <array>
 #include <vector>
 
 namespace vdbmesh {
 namespace smooth {
 namespace internal {
+
+/// Per hex corner c: the corners whose Verdict points move with it (c and its edge neighbours).
+constexpr std::array<unsigned, 8> kMovingCorners = [] {
+    std::array<unsigned, 8> masks{};
+    for (int c = 0; c < 8; ++c) {
+        masks[c] = 1u << c;
+        for (int k : kHexCornerNeighbours[c]) masks[c] |= 1u << k;
+    }
+    return masks;
+}();
 
 /// Hexes scored at Verdict's 9 points (8 corners and the centre).
 struct HexModel {
@@ -27,11 +38,25 @@ struct HexModel {
         for (const auto& e : kHexEdges) f(h[e[0]], h[e[1]]);
     }
 
+    /// Nodes per element: the engine keeps this many points per incident element.
+    static constexpr int kCorners = 8;
+    /// Verdict points that move with one corner (the centre, the corner, its three neighbours).
+    static constexpr size_t kMovingPoints = 5;
+
+    /// The points of hex @a e, in its local corner order.
+    template <typename PointAt> void pointsOf(size_t e, const PointAt& at, Vec3* x) const
+    {
+        const Hex& h = (*hexes)[e];
+        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
+    }
+
     template <typename PointAt>
     void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
     {
+        Vec3 x[8];
+        pointsOf(e, at, x);
         bool inverted = false;
-        scorePoints(e, 0xFF, true, at, p, ev, inverted);
+        scorePoints(x, 0xFF, true, p, ev, inverted);
         ev.inverted += inverted;
     }
 
@@ -41,18 +66,24 @@ struct HexModel {
     void scorePart(size_t e, int c, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
                    bool& inverted) const
     {
-        unsigned mask = 1u << c;
-        for (int k : kHexCornerNeighbours[c]) mask |= 1u << k;
-        scorePoints(e, moving ? mask : ~mask & 0xFFu, moving, at, p, ev, inverted);
+        Vec3 x[8];
+        pointsOf(e, at, x);
+        scorePartOf(e, x, c, moving, p, ev, inverted);
     }
 
-    template <typename PointAt>
-    void scorePoints(size_t e, unsigned corners, bool centre, const PointAt& at, const ScoreParams& p,
-                     LocalEval& ev, bool& inverted) const
+    /// scorePart on the hex's points @a x (pointsOf): the engine keeps them per visit.
+    void scorePartOf(size_t, const Vec3* x, int c, bool moving, const ScoreParams& p, LocalEval& ev,
+                     bool& inverted) const
     {
-        const Hex& h = (*hexes)[e];
-        Vec3 x[8];
-        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
+        const unsigned mask = kMovingCorners[c];
+        scorePoints(x, moving ? mask : ~mask & 0xFFu, moving, p, ev, inverted);
+    }
+
+    /// The hot kernel of the smoother (with gradientPartOf): flattened, so that its small
+    /// geometry helpers are inlined here even where the engine's large loops exhaust the inliner.
+    [[gnu::flatten]] void scorePoints(const Vec3* x, unsigned corners, bool centre, const ScoreParams& p,
+                                      LocalEval& ev, bool& inverted) const
+    {
         if (centre) {
             const auto axes = hexCentreAxes(x);
             scoreHexPoint(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, ev, inverted);
@@ -72,9 +103,14 @@ struct HexModel {
     template <typename PointAt>
     Vec3 gradientPart(size_t e, int m, const PointAt& at, const ScoreParams& p) const
     {
-        const Hex& h = (*hexes)[e];
         Vec3 x[8];
-        for (int i = 0; i < 8; ++i) x[i] = at(h[i]);
+        pointsOf(e, at, x);
+        return gradientPartOf(e, m, x, p);
+    }
+
+    /// gradientPart on the hex's points @a x (pointsOf).
+    [[gnu::flatten]] Vec3 gradientPartOf(size_t, int m, const Vec3* x, const ScoreParams& p) const
+    {
         Vec3 d[3];
         // The centre's axes are sums of opposite faces: corner m counts + on the far ones.
         const auto axes = hexCentreAxes(x);
@@ -116,12 +152,26 @@ struct QuadModel {
         for (int c = 0; c < 4; ++c) f(q[c], q[(c + 1) % 4]);
     }
 
+    static constexpr int kCorners = 4;
+    static constexpr size_t kMovingPoints = 4; ///< all corners move with each vertex
+
+    template <typename PointAt> void pointsOf(size_t e, const PointAt& at, Vec3* x) const
+    {
+        const Quad& q = (*quads)[e];
+        for (int i = 0; i < 4; ++i) x[i] = at(q[i]);
+    }
+
     template <typename PointAt>
     void score(size_t e, const PointAt& at, const ScoreParams& p, LocalEval& ev) const
     {
-        const Quad& q = (*quads)[e];
         Vec3 x[4];
-        for (int i = 0; i < 4; ++i) x[i] = at(q[i]);
+        pointsOf(e, at, x);
+        scorePointsOf(e, x, p, ev);
+    }
+
+    /// score on the quad's points @a x (pointsOf).
+    void scorePointsOf(size_t e, const Vec3* x, const ScoreParams& p, LocalEval& ev) const
+    {
         Vec3 n = (x[2] - x[0]).cross(x[3] - x[1]);
         const double nl = n.length();
         bool inverted = !(nl > 0) || n.dot(reference[e]) <= 0;
@@ -133,13 +183,11 @@ struct QuadModel {
             double scaled = (la > kTiny && lb > kTiny) ? area / std::sqrt(la * lb) : -1.0;
             if (area <= 0) inverted = true;
             const double condition = area > kTiny ? (la + lb) / (2.0 * area) : kMetricUndefined;
-            const double normalized = area / (p.size * p.size);
             ev.minScaled = std::min(ev.minScaled, scaled);
-            ev.minJacobian = std::min(ev.minJacobian, normalized);
             ev.maxCondition = std::max(ev.maxCondition, condition);
             switch (p.mode) {
             case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
-            case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
+            case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(area / (p.size * p.size)); break;
             case Mode::Shape:
                 ev.energy += area > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled);
                 break;
@@ -155,14 +203,21 @@ struct QuadModel {
 
     /// Every corner of a quad moves with each of its vertices (through the centre normal).
     template <typename PointAt>
-    void scorePart(size_t e, int, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
+    void scorePart(size_t e, int c, bool moving, const PointAt& at, const ScoreParams& p, LocalEval& ev,
                    bool& inverted) const
+    {
+        Vec3 x[4];
+        pointsOf(e, at, x);
+        scorePartOf(e, x, c, moving, p, ev, inverted);
+    }
+
+    void scorePartOf(size_t e, const Vec3* x, int, bool moving, const ScoreParams& p, LocalEval& ev,
+                     bool& inverted) const
     {
         if (!moving) return;
         LocalEval part;
-        score(e, at, p, part);
+        scorePointsOf(e, x, p, part);
         ev.minScaled = std::min(ev.minScaled, part.minScaled);
-        ev.minJacobian = std::min(ev.minJacobian, part.minJacobian);
         ev.maxCondition = std::max(ev.maxCondition, part.maxCondition);
         ev.energy += part.energy;
         inverted = inverted || part.inverted > 0;
@@ -174,6 +229,7 @@ struct QuadModel {
     {
         return Vec3(0.0);
     }
+    Vec3 gradientPartOf(size_t, int, const Vec3*, const ScoreParams&) const { return Vec3(0.0); }
 
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
     {

@@ -15,6 +15,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -62,7 +63,6 @@ Adjacency incidentElements(const std::vector<Element>& elements, size_t vertexCo
 struct LocalEval {
     double minScaled = std::numeric_limits<double>::max(); ///< scaled Jacobian, Verdict points
     double maxCondition = 0;                               ///< kMetricUndefined if a corner is flat
-    double minJacobian = std::numeric_limits<double>::max(); ///< divided by h^3 (quad: h^2)
     int inverted = 0;                                      ///< elements with a Jacobian <= 0
     double energy = 0;                                     ///< sum of exp(-sharpness q)
 };
@@ -475,7 +475,9 @@ private:
             mWorstSkip = std::max(std::min(mFloorScaled, conditionScale() / mCeilingCondition) + kWorstBand,
                                   kWorstAbove);
             double gain = 0;
+            mScoresCurrent = true;
             const size_t count = runPass(mode, &active, &moved, &gain);
+            mScoresCurrent = false;
             moves += count;
             ++passes;
             if (count == 0) break;
@@ -589,15 +591,27 @@ private:
 
     /// The elements around one vertex, with the part of their quality that does not move with it
     /// (a hex's four corners away from the vertex), scored once per vertex visit: a trial
-    /// position then scores only the points that move.
+    /// position then scores only the points that move. Their points are copied once per visit
+    /// too (no other point of them moves meanwhile: a colour class shares no element), so a
+    /// trial only puts the vertex at its new place.
     struct Neighbourhood {
         struct Item {
             Index element;
             int corner;          ///< the vertex's place in the element
+            unsigned slots;      ///< every place of the vertex in the element (bit mask)
             bool fixedInverted;  ///< the element is inverted at a point that does not move
+            std::array<Vec3, Model::kCorners> x; ///< the element's points, the vertex at the trial
         };
         LocalEval fixed;
         std::vector<Item> items;
+
+        /// Puts the vertex at @a y in every element.
+        void place(const Vec3& y)
+        {
+            for (Item& item : items)
+                for (int i = 0; i < Model::kCorners; ++i)
+                    if (item.slots >> i & 1u) item.x[i] = y;
+        }
     };
 
     void gather(Index v, const ScoreParams& params, Neighbourhood& hood) const
@@ -610,23 +624,46 @@ private:
             const auto& element = elements[*e];
             int corner = 0;
             while (element[corner] != v) ++corner;
-            bool inverted = false;
-            mModel.scorePart(*e, corner, false, at, params, hood.fixed, inverted);
-            hood.items.push_back({*e, corner, inverted});
+            unsigned slots = 0;
+            for (int i = 0; i < Model::kCorners; ++i) slots |= unsigned(element[i] == v) << i;
+            hood.items.push_back({*e, corner, slots, false, {}});
+            typename Neighbourhood::Item& item = hood.items.back();
+            mModel.pointsOf(*e, at, item.x.data());
+            mModel.scorePartOf(*e, item.x.data(), corner, false, params, hood.fixed, item.fixedInverted);
         }
     }
 
     /// evalAt for the vertex of @a hood, its other vertices where they are.
-    LocalEval evalAt(const Neighbourhood& hood, Index v, const Vec3& y, const ScoreParams& params) const
+    LocalEval evalAt(Neighbourhood& hood, Index, const Vec3& y, const ScoreParams& params) const
     {
-        auto at = [&](Index u) -> const Vec3& { return u == v ? y : mPoints[u]; };
+        hood.place(y);
         LocalEval ev = hood.fixed;
         for (const auto& item : hood.items) {
             bool inverted = item.fixedInverted;
-            mModel.scorePart(item.element, item.corner, true, at, params, ev, inverted);
+            mModel.scorePartOf(item.element, item.x.data(), item.corner, true, params, ev, inverted);
             ev.inverted += inverted;
         }
         return ev;
+    }
+
+    /// Whether @a y is better() than @a old for the vertex of @a hood, its measures in @a s.
+    /// The scoring stops early (@a s then partial) once the trial cannot pass: as elements add,
+    /// the energy only grows (no term is negative), the inverted count too, the worst scaled
+    /// Jacobian only falls and the worst condition number only rises. A trial that passes is
+    /// scored in full, in the same order as evalAt.
+    bool evalBetter(Neighbourhood& hood, const Vec3& y, const ScoreParams& params, Mode mode, const LocalEval& old,
+                    LocalEval& s) const
+    {
+        hood.place(y);
+        s = hood.fixed;
+        for (size_t i = 0; i < hood.items.size(); ++i) {
+            const auto& item = hood.items[i];
+            if (fails(mode, s, old, hood.items.size() - i)) return false;
+            bool inverted = item.fixedInverted;
+            mModel.scorePartOf(item.element, item.x.data(), item.corner, true, params, s, inverted);
+            s.inverted += inverted;
+        }
+        return better(mode, s, old);
     }
 
     LocalEval evalAt(Index v, const Vec3& y, const ScoreParams& params) const
@@ -639,13 +676,14 @@ private:
 
     /// The energy's gradient at @a x (its value there @a energy): exact where the model gives
     /// it, else forward differences of step @a delta (unused for exact models).
-    Vec3 gradientAt(const Neighbourhood& hood, Index v, const Vec3& x, const ScoreParams& params, double delta,
+    Vec3 gradientAt(Neighbourhood& hood, Index v, const Vec3& x, const ScoreParams& params, double delta,
                     double energy) const
     {
         Vec3 g(0.0);
         if constexpr (Model::kExactGradient) {
-            auto at = [&](Index u) -> const Vec3& { return u == v ? x : mPoints[u]; };
-            for (const auto& item : hood.items) g += mModel.gradientPart(item.element, item.corner, at, params);
+            hood.place(x);
+            for (const auto& item : hood.items)
+                g += mModel.gradientPartOf(item.element, item.corner, item.x.data(), params);
         } else {
             for (int a = 0; a < 3; ++a) {
                 Vec3 hi = x;
@@ -709,6 +747,20 @@ private:
         return s.maxCondition <= std::max(old.maxCondition, mOptions.targetCondition);
     }
 
+    /// Whether a partial measure @a s, with the moving parts of @a remaining elements still to
+    /// add, already fails better(mode, ., old): the tests of better() that more elements cannot
+    /// undo. In the shape energy every point adds its squared condition number, at least 1.
+    bool fails(Mode mode, const LocalEval& s, const LocalEval& old, size_t remaining) const
+    {
+        if (!(s.energy < old.energy) || s.inverted > old.inverted) return true;
+        if (mode == Mode::Untangle || mode == Mode::UntangleJacobian) return false;
+        if (mode == Mode::Shape)
+            return !(s.energy + kLeastPointShape * double(Model::kMovingPoints * remaining) < old.energy) ||
+                   s.minScaled < std::min(old.minScaled, mFloorScaled) ||
+                   s.maxCondition > std::max({old.maxCondition, mCeilingCondition, mOptions.targetCondition});
+        return s.minScaled < old.minScaled || s.maxCondition > std::max(old.maxCondition, mOptions.targetCondition);
+    }
+
     /// The mesh's worst scaled Jacobian and condition number, the bounds of the shaping moves.
     void updateBounds()
     {
@@ -723,6 +775,7 @@ private:
         const size_t count = mModel.elements().size();
         mElementScaled.resize(count);
         mElementCondition.resize(count);
+        mElementInverted.resize(count);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t e = r.begin(); e != r.end(); ++e) scoreElement(e);
         });
@@ -756,6 +809,7 @@ private:
         mModel.score(e, [&](Index u) -> const Vec3& { return mPoints[u]; }, ScoreParams{}, ev);
         mElementScaled[e] = ev.minScaled;
         mElementCondition[e] = ev.maxCondition;
+        mElementInverted[e] = ev.inverted > 0;
     }
 
     /// mFloorScaled and mCeilingCondition from the element scores (a minimum and a maximum: the
@@ -783,7 +837,7 @@ private:
     /// (by at least kPatternGain) is kept. The worst corner's quality is not smooth where two
     /// corners tie or an edge has collapsed (a buffer twin on its original, whose corners
     /// depend on the direction to it only), and there a gradient points nowhere useful.
-    bool patternSearch(const Neighbourhood& hood, Index v, double h, const ScoreParams& params, Vec3& x,
+    bool patternSearch(Neighbourhood& hood, Index v, double h, const ScoreParams& params, Vec3& x,
                        LocalEval& state)
     {
         Vec3 best = x;
@@ -822,7 +876,7 @@ private:
 
     /// Up to innerSteps line-searched descent steps of vertex @a v from @a x (energy and quality
     /// @a state), each kept only when better(); returns whether any was kept.
-    bool descend(const Neighbourhood& hood, Index v, Mode mode, const ScoreParams& params, double h, double delta,
+    bool descend(Neighbourhood& hood, Index v, Mode mode, const ScoreParams& params, double h, double delta,
                  Vec3& x, LocalEval& state)
     {
         bool moved = false;
@@ -837,8 +891,8 @@ private:
             double t = mStep[v];
             for (int k = 0; k < 8; ++k, t *= 0.5) {
                 const Vec3 y = constrain(v, x + d * (t * h));
-                const LocalEval s = evalAt(hood, v, y, params);
-                if (better(mode, s, state)) {
+                LocalEval s;
+                if (evalBetter(hood, y, params, mode, state, s)) {
                     x = y;
                     state = s;
                     accepted = true;
@@ -866,18 +920,14 @@ private:
         params.sharpness = untangling ? 10.0 : mOptions.sharpness;
         params.conditionScale = conditionScale();
         params.size = h;
+        if (!untangling && mScoresCurrent && skippedByScores(v, mode, params.conditionScale)) return false;
         thread_local Neighbourhood hood;
         gather(v, params, hood);
 
         Vec3 x = mPoints[v];
         LocalEval state = evalAt(hood, v, x, params);
         const double startEnergy = state.energy;
-        if (!untangling && state.inverted == 0 && state.minScaled > mOptions.skipAbove &&
-            state.maxCondition < mOptions.skipCondition)
-            return false;
-        if (mode == Mode::Worst && state.inverted == 0 && state.maxCondition > 0 &&
-            std::min(state.minScaled, params.conditionScale / state.maxCondition) > mWorstSkip)
-            return false;
+        if (!untangling && skipped(mode, state, params.conditionScale)) return false;
         bool moved = false;
 
         if (untangling) {
@@ -887,8 +937,8 @@ private:
             Vec3 d = mean - x;
             if (constrainDirection(v, d)) {
                 const Vec3 y = constrain(v, x + d);
-                const LocalEval s = evalAt(hood, v, y, params);
-                if (better(mode, s, state)) {
+                LocalEval s;
+                if (evalBetter(hood, y, params, mode, state, s)) {
                     x = y;
                     state = s;
                     moved = true;
@@ -918,6 +968,36 @@ private:
         return untangling || distance > mOptions.activeMove * h;
     }
 
+    /// Whether a vertex whose corners measure @a state is left alone: the structured interior
+    /// (every corner near the ideal cube), and in worst-first passes every corner above mWorstSkip.
+    bool skipped(Mode mode, const LocalEval& state, double conditionScale) const
+    {
+        if (state.inverted == 0 && state.minScaled > mOptions.skipAbove && state.maxCondition < mOptions.skipCondition)
+            return true;
+        return mode == Mode::Worst && state.inverted == 0 && state.maxCondition > 0 &&
+               std::min(state.minScaled, conditionScale / state.maxCondition) > mWorstSkip;
+    }
+
+    /// skipped() from the element scores of the pass's start, before any scoring of the visit:
+    /// exact while no point of the vertex's elements has moved since (the same corners, so the
+    /// same minimum and maximum). False where one has (the visit then measures).
+    bool skippedByScores(Index v, Mode mode, double conditionScale) const
+    {
+        LocalEval state;
+        const auto& elements = mModel.elements();
+        for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e) {
+            for (Index u : elements[*e])
+                if (mTouched[u]) return false;
+            state.minScaled = std::min(state.minScaled, mElementScaled[*e]);
+            state.maxCondition = std::max(state.maxCondition, mElementCondition[*e]);
+            state.inverted += mElementInverted[*e];
+        }
+        return skipped(mode, state, conditionScale);
+    }
+
+    /// The least shape energy of one Verdict point (a condition number is at least 1), less a
+    /// margin far above the rounding of the sums.
+    static constexpr double kLeastPointShape = 0.99;
     /// Pattern search (see patternSearch): steps as fractions of the local size, and the
     /// smallest rise of the worst incident scaled Jacobian that counts.
     static constexpr double kPatternSteps[] = {0.3, 0.1, 0.03, 0.01};
@@ -948,6 +1028,10 @@ private:
     std::vector<char> mTouched; ///< per vertex: moved by improveVertex since the elements were scored
     /// Per element, at its last scoring: its smallest scaled Jacobian and largest condition number.
     std::vector<double> mElementScaled, mElementCondition;
+    std::vector<char> mElementInverted;
+    /// In an optimization pass: the element scores are those of the pass's start, and mTouched
+    /// marks the vertices moved since (see skippedByScores).
+    bool mScoresCurrent = false;
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)
     std::vector<double> mTether; ///< per vertex, in the tether phase: how far it may leave its surface
     size_t mTetheredCount = 0;    ///< vertices tethered in any round

@@ -59,17 +59,16 @@ inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double ja
     const double jac = det * jacobianScale;
     if (jac <= 0) inverted = true;
     ev.minScaled = std::min(ev.minScaled, scaled);
-    const double normalized = jac / (p.size * p.size * p.size);
-    ev.minJacobian = std::min(ev.minJacobian, normalized);
     double condition = kMetricUndefined;
-    if (det > kTiny) {
+    // The centre's condition number counts only in the shape energy.
+    if (det > kTiny && (corner || p.mode == Mode::Shape)) {
         const double adj = a.cross(b).lengthSqr() + b.cross(c).lengthSqr() + c.cross(a).lengthSqr();
         condition = std::sqrt((la + lb + lc) * adj) / det / 3.0;
     }
     if (corner) ev.maxCondition = std::max(ev.maxCondition, condition);
     switch (p.mode) {
     case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
-    case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(normalized); break;
+    case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(jac / (p.size * p.size * p.size)); break;
     case Mode::Shape: ev.energy += det > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled); break;
     case Mode::Worst:
         ev.energy += penalty(p.sharpness, scaled);
@@ -85,7 +84,11 @@ inline void hexPointEnergyGradient(const Vec3& a, const Vec3& b, const Vec3& c, 
                                    const ScoreParams& p, unsigned axes, Vec3 d[3])
 {
     const Vec3* axis[3] = {&a, &b, &c};
-    const Vec3 cofactor[3] = {b.cross(c), c.cross(a), a.cross(b)}; // d det / d axis
+    // d det / d axis; det needs the first, the others only their own axes (an edge neighbour
+    // of a moving corner asks for one).
+    Vec3 cofactor[3] = {b.cross(c), Vec3(0.0), Vec3(0.0)};
+    if (axes & 2u) cofactor[1] = c.cross(a);
+    if (axes & 4u) cofactor[2] = a.cross(b);
     const double det = a.dot(cofactor[0]);
     const double len[3] = {a.lengthSqr(), b.lengthSqr(), c.lengthSqr()};
     for (int k = 0; k < 3; ++k)
