@@ -115,10 +115,15 @@ std::vector<std::vector<Index>> colourVertices(const std::vector<Element>& eleme
 
 /// The engine. @a Model provides
 /// - `const std::vector<Element>& elements() const`
+/// - `kCorners` (nodes per element) and `kMovingPoints` (quality points that move with one
+///   node; each adds at least 1 to the shape energy)
 /// - `void score(size_t e, const PointAt& at, const ScoreParams&, LocalEval&) const`
-/// - `void scorePart(size_t e, int corner, bool moving, const PointAt& at, const ScoreParams&,
-///   LocalEval&, bool& inverted) const`: the points of element e that move with its local
+/// - `void pointsOf(size_t e, const PointAt& at, Vec3* x) const`: element e's points, in its order
+/// - `void scorePartOf(size_t e, const Vec3* x, int corner, bool moving, const ScoreParams&,
+///   LocalEval&, bool& inverted) const`: on those points, the ones that move with its local
 ///   @a corner (moving) or the others, without counting the element (inverted is or-ed)
+/// - `Vec3 gradientPartOf(size_t e, int corner, const Vec3* x, const ScoreParams&) const`: the
+///   moving part's energy gradient there (exact models, `kExactGradient`)
 /// - `bool surfaceNormal(size_t v, const std::vector<Vec3>& points, Vec3& n) const`
 template <typename Model>
 class Improver {
@@ -633,16 +638,21 @@ private:
         }
     }
 
+    /// Adds to @a ev the points of @a item that move with the vertex, and the element if it is
+    /// inverted (at a moving point or a fixed one).
+    void addMovingPart(const typename Neighbourhood::Item& item, const ScoreParams& params, LocalEval& ev) const
+    {
+        bool inverted = item.fixedInverted;
+        mModel.scorePartOf(item.element, item.x.data(), item.corner, true, params, ev, inverted);
+        ev.inverted += inverted;
+    }
+
     /// evalAt for the vertex of @a hood, its other vertices where they are.
     LocalEval evalAt(Neighbourhood& hood, Index, const Vec3& y, const ScoreParams& params) const
     {
         hood.place(y);
         LocalEval ev = hood.fixed;
-        for (const auto& item : hood.items) {
-            bool inverted = item.fixedInverted;
-            mModel.scorePartOf(item.element, item.x.data(), item.corner, true, params, ev, inverted);
-            ev.inverted += inverted;
-        }
+        for (const auto& item : hood.items) addMovingPart(item, params, ev);
         return ev;
     }
 
@@ -657,11 +667,8 @@ private:
         hood.place(y);
         s = hood.fixed;
         for (size_t i = 0; i < hood.items.size(); ++i) {
-            const auto& item = hood.items[i];
             if (fails(mode, s, old, hood.items.size() - i)) return false;
-            bool inverted = item.fixedInverted;
-            mModel.scorePartOf(item.element, item.x.data(), item.corner, true, params, s, inverted);
-            s.inverted += inverted;
+            addMovingPart(hood.items[i], params, s);
         }
         return better(mode, s, old);
     }
