@@ -3,6 +3,7 @@
 // analytic values, boundary vertices on the isosurface, and thread-count independence.
 #include "support/MeshChecks.h"
 #include "vdbmesh/contour/DualContour.h"
+#include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/inputs/Samples.h"
 
 #include <openvdb/tools/SignedFloodFill.h>
@@ -269,4 +270,43 @@ TEST(DualContour, AnisotropicSpacingIsMeshedInWorldSpace)
     // In voxels of the grid's mean size (the cube root of the voxel volume).
     const double voxel = std::cbrt(spacing.x() * spacing.y() * spacing.z());
     EXPECT_LT(sum / double(n) / voxel, 0.05) << "mean world distance to the sphere";
+}
+
+TEST(DualContour, LevelSetFacesOnGridPlanesGiveNoFlatHexes)
+{
+    // A cube of a level set whose faces run through grid points, where the distances carry
+    // float noise of either sign (as meshToLevelSet's do on a CAD face on a grid plane): the
+    // points on the faces must fall on one side together. Taken at random, they left hexes a
+    // noise-width thick (the CAD part of TestRealMeshes had 96 pairs of vertices 1.8e-7 apart),
+    // or, here, cells pulled apart into bulges (3.8% too much volume).
+    const double voxel = 0.1;
+    auto grid = openvdb::FloatGrid::create(float(3 * voxel));
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+    grid->setGridClass(openvdb::GRID_LEVEL_SET);
+    auto acc = grid->getAccessor();
+    for (int k = -14; k <= 14; ++k)
+        for (int j = -14; j <= 14; ++j)
+            for (int i = -14; i <= 14; ++i) {
+                double d = voxel * (std::max({std::abs(i), std::abs(j), std::abs(k)}) - 10);
+                if (d == 0.0) d = unsigned((i * 73856093) ^ (j * 19349663) ^ (k * 83492791)) % 5 == 0 ? 1e-8 : -1e-8;
+                if (std::abs(d) < 3 * voxel) acc.setValue(openvdb::Coord(i, j, k), float(d));
+            }
+    openvdb::tools::signedFloodFill(grid->tree());
+    const Volume v{grid, 0.0, Inside::Below, "noisy cube"};
+    ContourOptions o;
+    o.level = 0;
+    const HexMesh mesh = contourHexes(v, o);
+    expectValidHexMesh(mesh);
+    expectClosedManifold(mesh.boundary, 2);
+    double shortest = 1e300;
+    for (const Hex& h : mesh.hexes)
+        for (const auto& e : kHexEdges) shortest = std::min(shortest, (mesh.points[h[e[0]]] - mesh.points[h[e[1]]]).length());
+    EXPECT_GT(shortest, 1e-3 * voxel);
+    EXPECT_NEAR(test::hexVolume(mesh) / std::pow(20 * voxel, 3), 1.0, 0.01);
+    const QuadMesh quads = contourQuads(v, o);
+    double shortestQuadEdge = 1e300;
+    for (const Quad& q : quads.quads)
+        for (int c = 0; c < 4; ++c)
+            shortestQuadEdge = std::min(shortestQuadEdge, (quads.points[q[c]] - quads.points[q[(c + 1) % 4]]).length());
+    EXPECT_GT(shortestQuadEdge, 1e-3 * voxel);
 }

@@ -75,6 +75,27 @@ struct ClassifyCells {
 const Vec3 kCornerPoints[8] = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0),
                                Vec3(0, 0, 1), Vec3(1, 0, 1), Vec3(0, 1, 1), Vec3(1, 1, 1)};
 
+/// The gradient of the trilinear interpolant of corner values @a v at point @a f on the cell
+/// edge from corner @a lo along axis bit @a axisBit (f's other coordinates are 0 or 1): along
+/// the edge its own difference; across it, on each other axis, the differences at the edge's
+/// two ends blended along it. A third of trilinear()'s work.
+[[gnu::always_inline]] inline Vec3 edgeGradient(const double v[8], int lo, int axisBit, const Vec3& f)
+{
+    const int hi = lo | axisBit;
+    const int axis = axisBit == 1 ? 0 : axisBit == 2 ? 1 : 2;
+    Vec3 gradient;
+    for (int b = 0; b < 3; ++b) {
+        const int bit = 1 << b;
+        if (b == axis) {
+            gradient[b] = v[hi] - v[lo];
+            continue;
+        }
+        const double d0 = v[lo | bit] - v[lo & ~bit], d1 = v[hi | bit] - v[hi & ~bit];
+        gradient[b] = d0 + f[axis] * (d1 - d0);
+    }
+    return gradient;
+}
+
 /// The bounding functions g_j at the eight corners of a stride-1 cell, read once; edge crossings
 /// and normals (the gradient of the cell's trilinear interpolant) come from them.
 struct CornerSamples {
@@ -121,7 +142,7 @@ struct CornerSamples {
         at = cellSpace ? local : c.asVec3d() + local;
         const Domain& d = sampler->domain();
         if (d.terms[term].kind == Term::Kind::Grid) {
-            trilinear(g[term], local, normal);
+            normal = edgeGradient(g[term], from & to, from ^ to, local);
             if (!cellSpace) normal = d.inverseTranspose * normal;
         } else {
             normal = sampler->worldGradient(term, c.asVec3d() + local);
@@ -228,17 +249,18 @@ struct PlaceVertices {
                 crossing = edgeCrossing(sampler, term, a, b, s);
                 normal = sampler.worldGradientNear(term, crossing);
             }
-            // As normal.length() > 1e-12 then normal.normalize(), with one square root.
-            double length = normal.length();
-            if (!(length > 1e-12)) {
+            // Where the gradient vanishes, the edge direction; unit normals by the weight
+            // 1 / |n|^2 (no square root), left unweighted when |n| <= 1e-7 as normalize() does.
+            double squared = normal.lengthSqr();
+            if (!(squared > 1e-24)) {
                 normal = cellSpace ? kCornerPoints[to] - kCornerPoints[from]
                                    : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
                                          domain->indexToWorld(fine(corner(c, from), s).asVec3d());
-                length = normal.length();
+                squared = normal.lengthSqr();
             }
-            if (!openvdb::math::isApproxEqual(length, 0.0, 1.0e-7)) normal *= 1.0 / length;
             // Solved around the cell centre for well-conditioned sums.
-            qef.add(cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal);
+            qef.add(cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal,
+                    squared > 1e-14 ? 1.0 / squared : 1.0);
             ++crossings[std::min(term, 3)];
         }
         const QefSolution solution = qef.solve();

@@ -17,15 +17,32 @@ namespace contour {
 
 namespace {
 
-/// g < 0 on the material side of isovalue @a iso for a volume whose material is @a inside.
-Term isoTerm(double iso, Inside inside)
+/// How far on the material side of the isovalue a grid value must be to count as material (a
+/// value at the isovalue does not). Where a level set's surface runs through grid points (a CAD
+/// face on a grid plane), their distances are float noise around zero, so their signs come out
+/// at random: the cells on both sides of those points become boundary cells whose vertices all
+/// land on the surface, and the hexes between them are a ten-millionth of a voxel thick (valid
+/// by every scaled measure, useless to a solver). A ten-thousandth of a voxel is far above that
+/// noise and far below any accuracy asked of the surface. Scans keep their exact values (a
+/// tie at an integer isovalue is already decided one way: not material).
+double tieMargin(const Volume& volume)
+{
+    return volume.grid->getGridClass() == openvdb::GRID_LEVEL_SET ? 1e-4 * voxelSize(volume) : 0.0;
+}
+
+/// g < 0 on the material side of isovalue @a iso for a volume whose material is @a inside;
+/// values within @a tie of the isovalue do not count as material.
+Term isoTerm(double iso, Inside inside, double tie)
 {
     Term t;
     t.kind = Term::Kind::Grid;
-    t.iso = iso;
     t.sign = inside == Inside::Below ? 1.0 : -1.0;
+    t.requestedIso = iso;
+    t.iso = iso - t.sign * tie; // sign (F - t.iso) = sign (F - iso) + tie
     return t;
 }
+
+Inside opposite(Inside inside) { return inside == Inside::Below ? Inside::Above : Inside::Below; }
 
 /// Index bounding box of the leaf voxels on the material side of @a term (tiles included).
 openvdb::CoordBBox materialBoundingBox(const openvdb::FloatGrid& grid, const Term& term)
@@ -101,17 +118,16 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
     if (options.sphereRadius && options.region != Region::Exterior)
         throw UsageError("sphere= needs region=exterior");
 
+    const double tie = tieMargin(volume);
     switch (options.region) {
     case Region::Interior:
-        domain.terms.push_back(isoTerm(iso, volume.inside));
+        domain.terms.push_back(isoTerm(iso, volume.inside, tie));
         domain.surfaceNames = {"isosurface"};
         break;
     case Region::Exterior: {
-        Term outside = isoTerm(iso, volume.inside);
-        outside.sign = -outside.sign;
-        domain.terms.push_back(outside);
+        domain.terms.push_back(isoTerm(iso, opposite(volume.inside), tie));
         // The outer sphere: centred on the object's bounding box, by default twice its radius.
-        const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, isoTerm(iso, volume.inside));
+        const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, isoTerm(iso, volume.inside, tie));
         if (box.empty())
             throw InputError(volume.source, "nothing is inside the isosurface at iso " + str(iso));
         Vec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
@@ -141,8 +157,8 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
         const double a = std::min(iso, *options.iso2), b = std::max(iso, *options.iso2);
         if (!(a < b)) throw UsageError("region=interval needs iso2 different from iso");
         // Material is a <= F <= b whatever the volume's inside side.
-        domain.terms.push_back(isoTerm(a, Inside::Above));
-        domain.terms.push_back(isoTerm(b, Inside::Below));
+        domain.terms.push_back(isoTerm(a, Inside::Above, tie));
+        domain.terms.push_back(isoTerm(b, Inside::Below, tie));
         domain.surfaceNames = {"isosurface_" + str(a), "isosurface_" + str(b)};
         break;
     }

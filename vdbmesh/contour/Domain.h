@@ -45,7 +45,8 @@ inline openvdb::Coord fine(const openvdb::Coord& c, int stride)
 struct Term {
     enum class Kind { Grid, Sphere } kind = Kind::Grid;
     double sign = 1.0;
-    double iso = 0.0;
+    double iso = 0.0;          ///< the isovalue, moved by the tie margin (see makeDomain)
+    double requestedIso = 0.0; ///< the isovalue asked for (for messages and measurements)
     Vec3 center{0.0};
     double radius = 0.0;
 };

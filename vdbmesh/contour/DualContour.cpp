@@ -29,7 +29,7 @@ void noCrossing(const Domain& domain, const Volume& volume)
     std::ostringstream os;
     os << "no crossing of the isovalue";
     if (domain.terms.size() && domain.terms[0].kind == Term::Kind::Grid)
-        os << " " << domain.terms[0].iso;
+        os << " " << domain.terms[0].requestedIso;
     os << " at level " << domain.stride << " voxel(s) per cell (the data range is [" << lo << ", "
        << hi << "]; choose iso= inside it, or a finer level=)";
     throw InputError(volume.source, os.str());

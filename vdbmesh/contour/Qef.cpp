@@ -16,19 +16,21 @@ inline Vec3 multiply(const double a[6], const Vec3& x)
 }
 
 /// The largest eigenvalue of a symmetric positive semi-definite matrix with characteristic
-/// polynomial p(l) = l^3 - trace l^2 + minors l - det, by Newton's method from the trace: p is
-/// increasing and convex right of its largest root, so the iterates fall monotonically onto it.
-/// Returns false when they have not settled after a few steps (a double largest root, where
-/// Newton slows to a halving per step).
+/// polynomial p(l) = l^3 - trace l^2 + minors l - det, by Newton's method from
+/// trace - minors / trace: an upper bound (minors / trace <= l2 + l3) within (l2 + l3)^2 / l1 of
+/// the root, right of which p is increasing and convex, so the iterates fall monotonically onto
+/// it. Newton's error after a step of d is about 2 d^2 / l1: once a step is under 1e-7 trace,
+/// its result is within 1e-13 and is returned. Returns false when they have not settled after a
+/// few steps (a double largest root, where Newton slows to a halving per step).
 inline bool largestEigenvalue(double trace, double minors, double det, double& largest)
 {
-    double l = trace;
+    double l = trace - minors / trace;
     for (int step = 0; step < 8; ++step) {
         const double p = ((l - trace) * l + minors) * l - det;
         const double slope = (3.0 * l - 2.0 * trace) * l + minors;
         if (!(slope > 0)) return false;
         const double next = l - p / slope;
-        if (!(l - next > 1e-13 * trace)) {
+        if (!(l - next > 1e-7 * trace)) {
             largest = std::min(l, std::max(next, 0.0));
             return true;
         }

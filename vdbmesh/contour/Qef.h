@@ -16,16 +16,19 @@ struct QefSolution {
 /// Accumulates planes (p_i, n_i); n_i need not be normalized (they are, here).
 class Qef {
 public:
-    /// Inline: called for every crossing of every boundary cell.
-    void add(const Vec3& p, const Vec3& n)
+    /// Adds the plane through @a p with normal @a n, weighted by @a w: w = 1 / |n|^2 adds the
+    /// plane of the unit normal without a square root. Inline: called for every crossing of
+    /// every boundary cell.
+    void add(const Vec3& p, const Vec3& n, double w = 1.0)
     {
-        mAtA[0] += n.x() * n.x();
-        mAtA[1] += n.x() * n.y();
-        mAtA[2] += n.x() * n.z();
-        mAtA[3] += n.y() * n.y();
-        mAtA[4] += n.y() * n.z();
-        mAtA[5] += n.z() * n.z();
-        mAtb += n * n.dot(p);
+        const Vec3 wn = n * w;
+        mAtA[0] += wn.x() * n.x();
+        mAtA[1] += wn.x() * n.y();
+        mAtA[2] += wn.x() * n.z();
+        mAtA[3] += wn.y() * n.y();
+        mAtA[4] += wn.y() * n.z();
+        mAtA[5] += wn.z() * n.z();
+        mAtb += wn * n.dot(p);
         mSum += p;
         ++mCount;
     }

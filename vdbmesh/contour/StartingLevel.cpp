@@ -132,7 +132,7 @@ std::vector<double> gridIsovalues(const Volume& volume, const ContourOptions& op
 {
     std::vector<double> isos;
     for (const Term& t : makeDomain(volume, options, hexMesh).terms)
-        if (t.kind == Term::Kind::Grid) isos.push_back(t.iso);
+        if (t.kind == Term::Kind::Grid) isos.push_back(t.requestedIso);
     return isos;
 }
 
