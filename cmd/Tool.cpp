@@ -495,6 +495,7 @@ void Tool::doSmooth(const ParsedAction& a)
             item.buffered = true;
             mNotes.push_back("buffer layer: " + std::to_string(layer.newHexes) + " hexes, " +
                              std::to_string(layer.twins) + " inner vertices");
+            for (const std::string& note : layer.notes) mNotes.push_back(note);
         }
         smoothHexMesh(*item.hex, project, o, &report);
     } else {

@@ -206,6 +206,14 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
         }
         if (badCount == 0 || round == options.maxHalvings / 2 + options.maxHalvings) {
             r.invalid = badCount;
+            // Where no halving made the hexes valid, a twin thinned to nothing only leaves a
+            // collapsed edge the smoother cannot open (condition numbers of 1e8 on the MRI
+            // scan): those twins go back to a sixteenth of the thickness, for the untangler.
+            for (size_t t = 0; t < original.size(); ++t)
+                if (shrink[t])
+                    offset[t] = options.thickness / 16.0 *
+                                (edgeCount[original[t]] ? edgeSum[original[t]] / edgeCount[original[t]] : 0.0);
+            placeTwins();
             break;
         }
         // Halving does not help where the direction itself tilts a thin layer hex over (the
