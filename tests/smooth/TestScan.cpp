@@ -6,6 +6,7 @@
 #include "SmoothTestUtil.h"
 #include "support/DebianData.h"
 #include "support/MeshChecks.h"
+#include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/inputs/ReadVolume.h"
 
 #include <gtest/gtest.h>
@@ -57,6 +58,17 @@ TEST(SmoothScan, MriSubBoxUntangledAndImproved)
     for (const std::string& n : layerReport.notes) std::cout << "  " << n << "\n";
     for (const std::string& n : r.notes) std::cout << "  " << n << "\n";
 
+    // No collapsed edge (the scan's voxels are unit cubes): twins of hexes that no halving made
+    // valid go back to a sixteenth of the layer thickness (this box has one such hex), where they
+    // were halved to 5e-8 of a voxel, an edge no smoother could open again.
+    auto shortestEdge = [](const HexMesh& m) {
+        double shortest = 1e300;
+        for (const Hex& h : m.hexes)
+            for (const auto& e : kHexEdges) shortest = std::min(shortest, (m.points[h[e[0]]] - m.points[h[e[1]]]).length());
+        return shortest;
+    };
+    EXPECT_GT(shortestEdge(mesh), 1e-4);
+    EXPECT_LT(after.metrics[int(Metric::Condition)].worst, 1e3);
     EXPECT_EQ(after.inverted, 0u);
     EXPECT_EQ(r.invertedAfter, 0u);
     EXPECT_EQ(test::checkHexes(mesh).inverted, 0u);
@@ -127,6 +139,17 @@ TEST(SmoothScan, MriFoldUntangledByTheJacobianStage)
     std::cout << test::qualityRow("MRI fold + layer", layered) << "\n"
               << test::qualityRow("MRI fold smoothed", after) << "\n";
     for (const std::string& n : r.notes) std::cout << "  " << n << "\n";
+    // No collapsed edge (the scan's voxels are unit cubes): twins of hexes that no halving made
+    // valid go back to a sixteenth of the layer thickness (this box has one such hex), where they
+    // were halved to 5e-8 of a voxel, an edge no smoother could open again.
+    auto shortestEdge = [](const HexMesh& m) {
+        double shortest = 1e300;
+        for (const Hex& h : m.hexes)
+            for (const auto& e : kHexEdges) shortest = std::min(shortest, (m.points[h[e[0]]] - m.points[h[e[1]]]).length());
+        return shortest;
+    };
+    EXPECT_GT(shortestEdge(mesh), 1e-4);
+    EXPECT_LT(after.metrics[int(Metric::Condition)].worst, 1e3);
     EXPECT_EQ(after.inverted, 0u);
     EXPECT_EQ(r.invertedAfter, 0u);
     EXPECT_EQ(test::checkHexes(mesh).inverted, 0u);
