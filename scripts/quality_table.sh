@@ -30,7 +30,11 @@ row sphere -sphere voxel=0.05 -hex level=0
 row torus -torus voxel=0.05 -hex level=0
 row bubble -bubble voxel=0.05 -hex level=0
 row box -box voxel=0.05 -hex level=0
-row sphere-adaptive -sphere voxel=0.012 -hex err=feature eps=0.4
+# Adaptive meshes (template transitions): a region of interest on the sphere (its feature error
+# stays under eps=0.4 once every boundary vertex reaches the surface, so it refines nowhere), and
+# the torus's feature error at eps=0.2.
+row sphere-roi -sphere voxel=0.012 -hex err=roi roi=sphere:0.7,0,0,0.5
+row torus-feature -torus voxel=0.012 -hex err=feature eps=0.2
 [ -f "$cad" ] && row cad-component8 -read "$cad" dim=64 -hex
 [ -f "$mri" ] && row mri-level1 -read "$mri" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=1
 exit 0

@@ -113,7 +113,14 @@ void printQuads(const std::string& name, const Volume& v, const ContourOptions& 
 void printHexes(const std::string& name, const Volume& v, const ContourOptions& o)
 {
     ContourReport r;
-    const HexMesh m = contourHexes(v, o, &r);
+    HexMesh m;
+    try {
+        m = contourHexes(v, o, &r);
+    } catch (const std::exception& e) {
+        // A case the input cannot mesh (a shell thinner than the cells) digests as its message.
+        std::printf("%-26s error: %s\n", name.c_str(), e.what());
+        return;
+    }
     Digest b;
     b.all(m.boundary);
     b.all(m.boundaryTags);

@@ -454,29 +454,37 @@ TEST(RefineSphere, RegionAcrossTheSurfaceAndInside)
 }
 
 // The contouring pulls a boundary vertex toward its cell centre where its hex would be invalid
-// on the surface (at a coarse level, up to half a cell off it). Refining around it makes its
-// hexes smaller, so refinement moves it onto the surface too, as far as the sub-hexes allow;
-// old vertices outside the flagged region stay where they are.
-TEST(RefineSphere, FlaggedOldBoundaryVerticesSettleOntoTheSurface)
+// on the surface (at a coarse level, up to half a cell off it: the torus's inner rim at level 1;
+// a sphere's level-1 vertices all reach its surface). Refining around it makes its hexes
+// smaller, so refinement moves it onto the surface too, as far as the sub-hexes allow; old
+// vertices outside the flagged region stay where they are.
+TEST(RefineTorus, FlaggedOldBoundaryVerticesSettleOntoTheSurface)
 {
     SampleParams params;
     params.voxel = 0.05;
-    const Sample sphere = makeSample("sphere", params);
+    const Sample torus = makeSample("torus", params);
     ContourOptions options;
     options.level = 1;
     ContourReport contour;
-    const HexMesh in = contourHexes(sphere.volume, options, &contour);
+    const HexMesh in = contourHexes(torus.volume, options, &contour);
     ASSERT_GT(contour.pulledToCenter, 0u);
-    const SurfaceProjector onSphere = [&](const Vec3& p, int) { return p * (params.radius / p.length()); };
-    auto offSurface = [&](const HexMesh& m, size_t v) { return std::abs(m.points[v].length() - params.radius); };
+    // The nearest point of the torus around the z axis (major radius params.radius, minor params.minor).
+    auto ringPoint = [&](const Vec3& p) { return Vec3(p.x(), p.y(), 0.0).unitSafe() * params.radius; };
+    const SurfaceProjector onTorus = [&](const Vec3& p, int) {
+        const Vec3 k = ringPoint(p);
+        return k + (p - k).unitSafe() * params.minor;
+    };
+    auto offSurface = [&](const HexMesh& m, size_t v) {
+        return std::abs((m.points[v] - ringPoint(m.points[v])).length() - params.minor);
+    };
     const DataArray* surface = findArray(in.pointData, "surface");
     ASSERT_NE(surface, nullptr);
 
     // Half the sphere flagged: x > 0.
     std::vector<char> flags = flagsInBox(in, Vec3(0.0, -2.0, -2.0), Vec3(2.0, 2.0, 2.0));
     RefineReport r;
-    const HexMesh out = refineHexes(in, flags, onSphere, &r);
-    expectValid(untangled(out));
+    const HexMesh out = refineHexes(in, flags, onTorus, &r);
+    expectValid(untangled(out), 0);
     EXPECT_GT(r.oldProjected, 0u);
     EXPECT_LE(r.oldProjectionLimited, r.oldProjected);
     double flaggedBefore = 0, flaggedAfter = 0, farBefore = 0, farAfter = 0;
@@ -497,7 +505,7 @@ TEST(RefineSphere, FlaggedOldBoundaryVerticesSettleOntoTheSurface)
         farAfter = std::max(farAfter, after);
     }
     ASSERT_GT(flaggedCount, 0u);
-    std::printf("%zu flagged old boundary vertices (%zu now on the sphere), off it by: mean %.4f -> %.4f, "
+    std::printf("%zu flagged old boundary vertices (%zu now on the torus), off it by: mean %.4f -> %.4f, "
                 "worst %.4f -> %.4f voxels\n",
                 flaggedCount, onSurface, flaggedBefore / flaggedCount / params.voxel,
                 flaggedAfter / flaggedCount / params.voxel, farBefore / params.voxel, farAfter / params.voxel);

@@ -288,10 +288,10 @@ struct PlaceVertices {
             projectCandidate(samples.g[best], c, local, v);
     }
 
-    /// projectOntoSurface's Newton steps (x <- x - grad g g / |grad g|^2 in world space, taken
+    /// settleOntoSurface's Newton steps (x <- x - grad g g / |grad g|^2 in world space, taken
     /// in index space) from local point @a f on the trilinear interpolant of the cell's corner
     /// values @a g: inside the cell it is the function the sampler would evaluate. Left to
-    /// projectOntoSurface when a step leaves the cell.
+    /// settleOntoSurface when a step leaves the cell.
     void projectCandidate(const double g[8], const Coord& c, Vec3 f, size_t v) const
     {
         const auto inCell = [](const Vec3& p) {

@@ -31,10 +31,10 @@ struct CellVertices {
     size_t boundaryCount = 0;
     int stride = 1;
     /// At stride 1, the projection onto the isosurface worked out while the cell's corner
-    /// samples were at hand (projectOntoSurface's Newton steps on that cell's own trilinear
+    /// samples were at hand (settleOntoSurface's Newton steps on that cell's own trilinear
     /// interpolant), per vertex: kProjectLater (none: moved since, or a step left the cell),
     /// kProjectionRejected, kProjectedOff (accepted, not yet within tolerance) or
-    /// kProjectedOn; the point in @c projected. Empty when not asked for. (projectOntoSurface
+    /// kProjectedOn; the point in @c projected. Empty when not asked for. (settleOntoSurface
     /// may reuse @c projected: afterwards it holds the positions from before the projection.)
     FilledArray<signed char> projection;
     FilledArray<Vec3> projected;      ///< set only where @c projection says so
@@ -59,7 +59,7 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
 /// Newton steps of the projection onto the isosurface at most.
 constexpr int kProjectionSteps = 8;
 
-/// The tolerance of projectOntoSurface: a thousandth of a voxel, in world units.
+/// The tolerance of settleOntoSurface: a thousandth of a voxel, in world units.
 double projectionTolerance(const Domain& domain);
 
 /// One step of the projection onto surface g = 0 from world point @a x, where g has the value

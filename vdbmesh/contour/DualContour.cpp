@@ -90,6 +90,24 @@ std::vector<DataArray> vertexArrays(const CellVertices& cells)
     return arrays;
 }
 
+/// Boundary vertices onto the surface (options.project) where no element inverts, else only
+/// pulled toward their cell centres where an element would be invalid.
+template <typename Validity>
+void placeValidly(Contour& c, const Validity& valid, const IndexList& movable, const ContourOptions& options,
+                  ContourReport& r, StageClock& clock)
+{
+    if (!options.project) {
+        r.pulledToCenter = keepValid(c.domain, c.cells, valid, movable);
+        clock.mark("validity");
+        return;
+    }
+    const SettleResult s = settleOntoSurface(c.domain, c.cells, valid, movable);
+    r.projected = s.moved;
+    r.projectionKept = s.kept;
+    r.pulledToCenter = s.pulled;
+    clock.mark("projection and validity");
+}
+
 } // namespace
 
 ContourOptions resolveLevel(const Volume& volume, const ContourOptions& options, bool hexMesh,
@@ -138,14 +156,7 @@ QuadMesh contourQuads(const Volume& volume, const ContourOptions& options, Conto
 
     QuadValidity valid{&c.quads};
     const IndexList movable = movableElements(c.cells, valid, c.quads.quads.size());
-    r.pulledToCenter = keepValid(c.domain, c.cells, valid, movable);
-    clock.mark("validity");
-    if (options.project) {
-        const ProjectionResult p = projectOntoSurface(c.domain, c.cells, valid, movable);
-        r.projected = p.moved;
-        r.projectionKept = p.kept;
-        clock.mark("projection");
-    }
+    placeValidly(c, valid, movable, options, r, clock);
     // Done with: its memory goes to the mesh arrays below instead of fresh pages.
     releaseLarge(c.cells.projected);
 
@@ -170,14 +181,7 @@ HexMesh contourHexes(const Volume& volume, const ContourOptions& options, Contou
 
     HexValidity valid{&hexes};
     const IndexList movable = movableElements(c.cells, valid, hexes.size());
-    r.pulledToCenter = keepValid(c.domain, c.cells, valid, movable);
-    clock.mark("validity");
-    if (options.project) {
-        const ProjectionResult p = projectOntoSurface(c.domain, c.cells, valid, movable);
-        r.projected = p.moved;
-        r.projectionKept = p.kept;
-        clock.mark("projection");
-    }
+    placeValidly(c, valid, movable, options, r, clock);
     releaseLarge(c.cells.projected); // as for quads
 
     HexMesh mesh;

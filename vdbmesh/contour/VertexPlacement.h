@@ -62,16 +62,23 @@ IndexList movableElements(const CellVertices& cells, const Validity& valid, size
 template <typename Validity>
 size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& valid, const IndexList& movable);
 
-struct ProjectionResult {
-    size_t moved = 0; ///< vertices now on the isosurface (within tolerance)
-    size_t kept = 0;  ///< vertices left where they were (the move left the cell or inverted)
+struct SettleResult {
+    size_t moved = 0;  ///< vertices now on the isosurface (within tolerance)
+    size_t kept = 0;   ///< boundary vertices left off it
+    size_t pulled = 0; ///< vertices pulled toward their cell centre to keep elements valid
 };
 
-/// Moves boundary vertices onto their surface by Newton steps along the gradient of the
-/// trilinear interpolant, inside their cell; moves that invert an element are undone.
+/// Moves boundary vertices onto their surface (Newton steps along the gradient of the trilinear
+/// interpolant, inside their cell) where no element inverts, in one validity pass: every boundary vertex first takes
+/// its projection (from its QEF position); the boundary vertices of an element then invalid go
+/// back to their QEF positions, and those of an element still invalid are pulled halfway
+/// toward their cell centres and projected again from there, again and again (at the centres
+/// every element is valid). keepValid, then the projection with its own check, would check
+/// every element twice, and leave a vertex whose QEF position is invalid off the surface even
+/// where its projection is valid.
 template <typename Validity>
-ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
-                                    const Validity& valid, const IndexList& movable);
+SettleResult settleOntoSurface(const Domain& domain, CellVertices& cells, const Validity& valid,
+                               const IndexList& movable);
 
 } // namespace contour
 } // namespace vdbmesh

@@ -45,7 +45,7 @@ private:
 template <typename Validity>
 size_t markInvalid(const CellVertices& cells, const Validity& valid, const IndexList& elements, Marks& marks)
 {
-    auto at = [&](Index v) { return cells.positions[v]; };
+    auto at = [&](Index v) -> const Vec3& { return cells.positions[v]; };
     return tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, elements.size()), size_t(0),
         [&](const tbb::blocked_range<size_t>& r, size_t bad) {
@@ -138,27 +138,65 @@ size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& vali
     return countWhere(n, [&](size_t v) { return moved[v] != 0; });
 }
 
-template <typename Validity>
-ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
-                                    const Validity& valid, const IndexList& movable)
+namespace internal {
+
+/// Newton steps from @a x onto boundary vertex @a v's surface (along the gradient, world space);
+/// true, with @a x moved and @a on set when it lies on the surface within @a tolerance, where
+/// the end point stays in the vertex's cell and is no further from the surface.
+inline bool newtonOntoSurface(const Domain& domain, const DomainSampler& sampler, const CellVertices& cells,
+                              size_t v, double tolerance, Vec3& x, bool& on)
 {
+    const double s = domain.stride;
+    const int term = cells.tag[v];
+    const Vec3 lo = cells.cell[v].asVec3d() * s, hi = lo + Vec3(s);
+    Vec3 y = x;
+    Vec3 grad;
+    double g = sampler.valueAndGradient(term, domain.worldToIndex(y), grad);
+    const double g0 = std::abs(g);
+    for (int step = 0; step < kProjectionSteps && std::abs(g) > tolerance; ++step) {
+        if (!projectionStep(y, g, grad)) break;
+        g = sampler.valueAndGradient(term, domain.worldToIndex(y), grad);
+    }
+    const Vec3 at = domain.worldToIndex(y);
+    const bool inside = at.x() >= lo.x() && at.y() >= lo.y() && at.z() >= lo.z() && at.x() <= hi.x() &&
+                        at.y() <= hi.y() && at.z() <= hi.z();
+    if (!(inside && std::isfinite(g) && std::abs(g) <= g0)) return false;
+    x = y;
+    on = std::abs(g) <= tolerance;
+    return true;
+}
+
+/// Boundary vertices, their positions before projection and whether each now lies on its
+/// surface.
+struct Projected {
+    IndexList boundary;
+    std::vector<Vec3> copy;   ///< positions before (when not kept in cells.projected)
+    Vec3* before = nullptr;   ///< indexed like boundary
+    std::vector<char> onSurface;
+};
+
+/// Moves every boundary vertex to its projection (worked out while it was placed, or Newton
+/// steps here), inside its cell; keeps the old positions in the result (settleOntoSurface's first half).
+inline Projected projectBoundary(const Domain& domain, CellVertices& cells)
+{
+    Projected out;
     const size_t n = cells.positions.size();
     // Positions before the move, of boundary vertices only (interior ones do not move). When
     // every vertex is a boundary one and the projections were worked out while placing them
     // (a surface at stride 1), each vertex trades its position for its entry of
     // cells.projected, which so keeps the old positions: no copy of its own.
-    const IndexList boundary = internal::boundaryVertices(cells);
+    out.boundary = boundaryVertices(cells);
+    const IndexList& boundary = out.boundary;
     const bool inPlace = boundary.all && !cells.projection.empty();
-    std::vector<Vec3> copy;
     if (!inPlace) {
-        resizeLarge(copy, boundary.size());
+        resizeLarge(out.copy, boundary.size());
         tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) copy[i] = cells.positions[boundary[i]];
+            for (size_t i = r.begin(); i != r.end(); ++i) out.copy[i] = cells.positions[boundary[i]];
         });
     }
     const double s = domain.stride;
-    std::vector<char> onSurface;
-    assignLarge(onSurface, n, char(0));
+    assignLarge(out.onSurface, n, char(0));
+    std::vector<char>& onSurface = out.onSurface;
     const double tolerance = projectionTolerance(domain);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
         DomainSampler sampler(domain);
@@ -176,60 +214,93 @@ ProjectionResult projectOntoSurface(const Domain& domain, CellVertices& cells,
                 onSurface[v] = done == CellVertices::kProjectedOn;
                 continue;
             }
-            const int term = cells.tag[v];
-            const Vec3 lo = cells.cell[v].asVec3d() * s, hi = lo + Vec3(s);
-            Vec3 x = cells.positions[v];
-            Vec3 grad;
-            double g = sampler.valueAndGradient(term, domain.worldToIndex(x), grad);
-            const double g0 = std::abs(g);
-            for (int step = 0; step < kProjectionSteps && std::abs(g) > tolerance; ++step) {
-                if (!projectionStep(x, g, grad)) break;
-                g = sampler.valueAndGradient(term, domain.worldToIndex(x), grad);
-            }
-            const Vec3 at = domain.worldToIndex(x);
-            const bool inside = at.x() >= lo.x() && at.y() >= lo.y() && at.z() >= lo.z() &&
-                                at.x() <= hi.x() && at.y() <= hi.y() && at.z() <= hi.z();
-            if (inside && std::isfinite(g) && std::abs(g) <= g0) {
-                cells.positions[v] = x;
-                onSurface[v] = std::abs(g) <= tolerance;
-            }
+            bool on = false;
+            if (newtonOntoSurface(domain, sampler, cells, v, tolerance, cells.positions[v], on)) onSurface[v] = on;
         }
     });
-    // Indexed like boundary (all: by vertex).
-    const Vec3* before = inPlace ? cells.projected.data() : copy.data();
-    // Undo the moves around elements they invert, until none is inverted. Each pass undoes at
-    // least one move (the positions before were valid), so this ends.
-    internal::Marks marks(n);
-    std::vector<char> reverted;
+    out.before = inPlace ? cells.projected.data() : out.copy.data();
+    return out;
+}
+
+/// Puts the boundary vertices of invalid elements of @a movable back to @a before (indexed like
+/// @a boundary) until none is invalid. A vertex already back there and still in an invalid
+/// element moves, with its entry of @a before, halfway toward its cell centre and is
+/// projected again from there (@a onSurface updated), back to the pulled point if that too is
+/// invalid; after kHalvings pulls it goes onto the centre, where every element is valid, so
+/// this ends too. @a reverted (per vertex) marks the vertices at @a before, @a halvings counts
+/// the pulls.
+template <typename Validity>
+void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity& valid, const IndexList& movable,
+                      const IndexList& boundary, Vec3* before, std::vector<char>& reverted,
+                      std::vector<unsigned char>& halvings, std::vector<char>& onSurface)
+{
+    const double tolerance = projectionTolerance(domain);
+    constexpr int kHalvings = 30; // as keepValid
+    const size_t n = cells.positions.size();
+    Marks marks(n);
     assignLarge(reverted, n, char(0));
-    IndexList recheck; // after the first pass: the elements the last reverts touched
+    assignLarge(halvings, n, (unsigned char)0);
+    IndexList recheck; // after the first pass: the elements the last changes touched
     for (bool first = true;; first = false) {
         if (!first) {
-            recheck = internal::touching(movable, valid, marks);
+            recheck = touching(movable, valid, marks);
             marks.clear();
         }
-        if (internal::markInvalid(cells, valid, first ? movable : recheck, marks) == 0) break;
+        if (markInvalid(cells, valid, first ? movable : recheck, marks) == 0) break;
         tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
+            DomainSampler sampler(domain);
             for (size_t i = r.begin(); i != r.end(); ++i) {
                 const size_t v = boundary[i];
                 if (!marks[v]) continue;
-                cells.positions[v] = before[i];
-                reverted[v] = 1;
+                if (!reverted[v]) {
+                    cells.positions[v] = before[i];
+                    reverted[v] = 1;
+                    continue;
+                }
+                // Back already: pulled toward the centre, then projected again from there.
+                const Vec3 c = cells.center(domain, v);
+                const bool last = halvings[v] >= kHalvings;
+                before[i] = last ? c : c + 0.5 * (before[i] - c);
+                halvings[v] = (unsigned char)std::min(int(halvings[v]) + 1, 255);
+                Vec3 x = before[i];
+                bool on = false;
+                if (!last && cells.tag[v] >= 0 && newtonOntoSurface(domain, sampler, cells, v, tolerance, x, on)) {
+                    cells.positions[v] = x;
+                    reverted[v] = 0;
+                    onSurface[v] = on;
+                } else {
+                    cells.positions[v] = before[i];
+                }
             }
         });
     }
-    ProjectionResult result;
+}
+
+} // namespace internal
+
+template <typename Validity>
+SettleResult settleOntoSurface(const Domain& domain, CellVertices& cells, const Validity& valid,
+                               const IndexList& movable)
+{
+    internal::Projected projected = internal::projectBoundary(domain, cells);
+    const IndexList& boundary = projected.boundary;
+    std::vector<char> reverted;
+    std::vector<unsigned char> halvings;
+    internal::revertUntilValid(domain, cells, valid, movable, boundary, projected.before, reverted, halvings,
+                               projected.onSurface);
+    SettleResult result;
     result.moved = tbb::parallel_reduce(
         tbb::blocked_range<size_t>(0, boundary.size()), size_t(0),
         [&](const tbb::blocked_range<size_t>& r, size_t m) {
             for (size_t i = r.begin(); i != r.end(); ++i) {
                 const size_t v = boundary[i];
-                m += size_t(onSurface[v] && !reverted[v]);
+                m += size_t(projected.onSurface[v] && !reverted[v]);
             }
             return m;
         },
         [](size_t a, size_t b) { return a + b; });
     result.kept = boundary.size() - result.moved;
+    result.pulled = countWhere(cells.positions.size(), [&](size_t v) { return halvings[v] != 0; });
     return result;
 }
 
