@@ -19,14 +19,16 @@ echo
 echo "== interior hexes of a radius-400 sphere at level 1 =="
 build/tests/perf/profile_contour hex 1 400 1
 echo
-echo "== adaptive interior hexes of a radius-1000 sphere (level=auto, err=feature eps=0.4, written as .vtu) =="
+# The sphere's feature error stays under eps once its boundary vertices reach the surface, so the
+# adaptive runs refine a region of interest (a sphere of radius 0.6 around (0.7, 0, 0)).
+echo "== adaptive interior hexes of a radius-1000 sphere (level=auto, err=roi, written as .vtu) =="
 out=$(mktemp -d)
-build/cmd/vdbmesh -verbose -sphere voxel=0.001 radius=1 -hex err=feature eps=0.4 -write "$out/r1000.vtu"
+build/cmd/vdbmesh -verbose -sphere voxel=0.001 radius=1 -hex err=roi roi=sphere:0.7,0,0,0.6 -write "$out/r1000.vtu"
 rm -rf "$out"
 echo
-echo "== smoothing an adaptive sphere (voxel 0.006: 318,079 hexes with the buffer layer), 1 thread, then all =="
+echo "== smoothing an adaptive sphere (voxel 0.006, region refined: 331,134 hexes before the buffer layer), 1 thread, then all =="
 for cpus in 0 "0-$(( $(nproc) - 1 ))"; do
-    taskset -c "$cpus" build/cmd/vdbmesh -verbose -sphere voxel=0.006 -hex err=feature eps=0.4 -smooth 2>&1 |
+    taskset -c "$cpus" build/cmd/vdbmesh -verbose -sphere voxel=0.006 -hex err=roi roi=sphere:0.7,0,0,0.6 -smooth 2>&1 |
         grep -E 'smooth: (inverted|[0-9.]+ s)' | sed "s/^/cpus $cpus: /"
 done
 echo
