@@ -79,16 +79,32 @@ int main(int argc, char** argv)
                     "elements/s", "ratio");
         for (int threads : {1, all}) {
             tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-            std::vector<openvdb::Vec3s> points;
-            std::vector<openvdb::Vec3I> triangles;
-            std::vector<openvdb::Vec4I> quads;
+            // Each run's output is kept until all runs are timed, for both methods: freeing a
+            // finished mesh is the caller's business, not the extraction's.
+            struct VdbOutput {
+                std::vector<openvdb::Vec3s> points;
+                std::vector<openvdb::Vec3I> triangles;
+                std::vector<openvdb::Vec4I> quads;
+            };
+            std::vector<VdbOutput> vdbOutputs;
+            vdbOutputs.reserve(3);
             const double ref = timeIt([&] {
-                openvdb::tools::volumeToMesh(*grid, points, triangles, quads, 0.0, 0.0);
+                vdbOutputs.emplace_back();
+                VdbOutput& o = vdbOutputs.back();
+                openvdb::tools::volumeToMesh(*grid, o.points, o.triangles, o.quads, 0.0, 0.0);
             });
-            const Row vdb{"openvdb volumeToMesh", threads, quads.size() + triangles.size(), ref};
+            const Row vdb{"openvdb volumeToMesh", threads,
+                          vdbOutputs.back().quads.size() + vdbOutputs.back().triangles.size(), ref};
             print(vdb, ref);
+            vdbOutputs.clear();
             size_t n = 0;
-            const double quadTime = timeIt([&] { n = contourQuads(volume, ContourOptions{}).quads.size(); });
+            std::vector<QuadMesh> quadOutputs;
+            quadOutputs.reserve(3);
+            const double quadTime = timeIt([&] {
+                quadOutputs.push_back(contourQuads(volume, ContourOptions{}));
+                n = quadOutputs.back().quads.size();
+            });
+            quadOutputs.clear();
             print(Row{"vdbmesh -quad level=0", threads, n, quadTime}, ref);
             printStages([&](ContourReport& r) { contourQuads(volume, ContourOptions{}, &r); });
             // Level 0 of radius 200 is 33 million hexes: minutes and gigabytes, so from 150 up

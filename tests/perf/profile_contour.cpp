@@ -44,9 +44,18 @@ int main(int argc, char** argv)
     using Clock = std::chrono::steady_clock;
     for (int r = 0; r < repeats; ++r) {
         report = ContourReport{};
+        // Both outputs are freed after the clock stops: freeing a finished mesh is the
+        // caller's business, not the extraction's.
+        QuadMesh quadMesh;
+        HexMesh hexMesh;
         auto t0 = Clock::now();
-        elements = kind == "quad" ? contourQuads(volume, options, &report).quads.size()
-                                  : contourHexes(volume, options, &report).hexes.size();
+        if (kind == "quad") {
+            quadMesh = contourQuads(volume, options, &report);
+            elements = quadMesh.quads.size();
+        } else {
+            hexMesh = contourHexes(volume, options, &report);
+            elements = hexMesh.hexes.size();
+        }
         auto t1 = Clock::now();
         std::vector<openvdb::Vec3s> points;
         std::vector<openvdb::Vec3I> triangles;
