@@ -36,6 +36,15 @@ Volume brainBox(const openvdb::Vec3d& lo, const openvdb::Vec3d& hi)
     return v;
 }
 
+/// The shortest hex edge of @a m.
+double shortestHexEdge(const HexMesh& m)
+{
+    double shortest = 1e300;
+    for (const Hex& h : m.hexes)
+        for (const auto& e : kHexEdges) shortest = std::min(shortest, (m.points[h[e[0]]] - m.points[h[e[1]]]).length());
+    return shortest;
+}
+
 } // namespace
 
 TEST(SmoothScan, MriSubBoxUntangledAndImproved)
@@ -61,13 +70,7 @@ TEST(SmoothScan, MriSubBoxUntangledAndImproved)
     // No collapsed edge (the scan's voxels are unit cubes): twins of hexes that no halving made
     // valid go back to a sixteenth of the layer thickness (this box has one such hex), where they
     // were halved to 5e-8 of a voxel, an edge no smoother could open again.
-    auto shortestEdge = [](const HexMesh& m) {
-        double shortest = 1e300;
-        for (const Hex& h : m.hexes)
-            for (const auto& e : kHexEdges) shortest = std::min(shortest, (m.points[h[e[0]]] - m.points[h[e[1]]]).length());
-        return shortest;
-    };
-    EXPECT_GT(shortestEdge(mesh), 1e-4);
+    EXPECT_GT(shortestHexEdge(mesh), 1e-4);
     EXPECT_LT(after.metrics[int(Metric::Condition)].worst, 1e3);
     EXPECT_EQ(after.inverted, 0u);
     EXPECT_EQ(r.invertedAfter, 0u);
@@ -139,16 +142,8 @@ TEST(SmoothScan, MriFoldUntangledByTheJacobianStage)
     std::cout << test::qualityRow("MRI fold + layer", layered) << "\n"
               << test::qualityRow("MRI fold smoothed", after) << "\n";
     for (const std::string& n : r.notes) std::cout << "  " << n << "\n";
-    // No collapsed edge (the scan's voxels are unit cubes): twins of hexes that no halving made
-    // valid go back to a sixteenth of the layer thickness (this box has one such hex), where they
-    // were halved to 5e-8 of a voxel, an edge no smoother could open again.
-    auto shortestEdge = [](const HexMesh& m) {
-        double shortest = 1e300;
-        for (const Hex& h : m.hexes)
-            for (const auto& e : kHexEdges) shortest = std::min(shortest, (m.points[h[e[0]]] - m.points[h[e[1]]]).length());
-        return shortest;
-    };
-    EXPECT_GT(shortestEdge(mesh), 1e-4);
+    // No collapsed edge here either (see MriSubBoxUntangledAndImproved).
+    EXPECT_GT(shortestHexEdge(mesh), 1e-4);
     EXPECT_LT(after.metrics[int(Metric::Condition)].worst, 1e3);
     EXPECT_EQ(after.inverted, 0u);
     EXPECT_EQ(r.invertedAfter, 0u);
