@@ -241,7 +241,11 @@ void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity&
     assignLarge(reverted, n, char(0));
     assignLarge(halvings, n, (unsigned char)0);
     IndexList recheck; // after the first pass: the elements the last changes touched
-    for (bool first = true;; first = false) {
+    // Every change is a step toward the centre, so a few passes settle real meshes; the bound
+    // only guards against a map under which cell centres would not give valid elements.
+    const int kMaxPasses = 1000;
+    for (int pass = 0; pass < kMaxPasses; ++pass) {
+        const bool first = pass == 0;
         if (!first) {
             recheck = touching(movable, valid, marks);
             marks.clear();
