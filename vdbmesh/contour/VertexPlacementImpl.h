@@ -194,7 +194,6 @@ inline Projected projectBoundary(const Domain& domain, CellVertices& cells)
             for (size_t i = r.begin(); i != r.end(); ++i) out.copy[i] = cells.positions[boundary[i]];
         });
     }
-    const double s = domain.stride;
     assignLarge(out.onSurface, n, char(0));
     std::vector<char>& onSurface = out.onSurface;
     const double tolerance = projectionTolerance(domain);
