@@ -13,7 +13,7 @@ struct QefSolution {
     int rank = 0; ///< singular values kept: 1 smooth patch, 2 sharp edge, 3 corner
 };
 
-/// Accumulates planes (p_i, n_i); n_i need not be normalized (they are, here).
+/// Accumulates planes (p_i, n_i), each with a weight (1 / |n_i|^2 here: the planes of unit normals).
 class Qef {
 public:
     /// Adds the plane through @a p with normal @a n, weighted by @a w: w = 1 / |n|^2 adds the

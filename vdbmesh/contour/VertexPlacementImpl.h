@@ -18,6 +18,16 @@ namespace contour {
 
 namespace internal {
 
+/// Halvings of a vertex's distance to its cell centre before it goes onto the centre (where
+/// every element is valid).
+constexpr int kHalvings = 30;
+
+/// @a p moved halfway toward the cell centre @a c, or onto it once @a halvings reach kHalvings.
+inline Vec3 towardCentre(const Vec3& c, const Vec3& p, int halvings)
+{
+    return halvings >= kHalvings ? c : c + 0.5 * (p - c);
+}
+
 /// One flag per vertex, set from parallel loops; first touched (and cleared) in parallel.
 class Marks {
 public:
@@ -117,9 +127,8 @@ size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& vali
     internal::Marks marks(n);
     std::vector<char> moved;
     assignLarge(moved, n, char(0));
-    const int kHalvings = 30;
     IndexList recheck; // after the first pass: the elements the last moves touched
-    for (int pass = 0; pass <= kHalvings; ++pass) {
+    for (int pass = 0; pass <= internal::kHalvings; ++pass) {
         if (pass > 0) {
             recheck = internal::touching(movable, valid, marks);
             marks.clear();
@@ -131,7 +140,7 @@ size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& vali
                 moved[v] = 1;
                 if (!cells.projection.empty()) cells.projection[v] = CellVertices::kProjectLater;
                 const Vec3 c = cells.center(domain, v);
-                cells.positions[v] = pass == kHalvings ? c : c + 0.5 * (cells.positions[v] - c);
+                cells.positions[v] = internal::towardCentre(c, cells.positions[v], pass);
             }
         });
     }
@@ -234,7 +243,6 @@ void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity&
                       std::vector<unsigned char>& halvings, std::vector<char>& onSurface)
 {
     const double tolerance = projectionTolerance(domain);
-    constexpr int kHalvings = 30; // as keepValid
     const size_t n = cells.positions.size();
     Marks marks(n);
     assignLarge(reverted, n, char(0));
@@ -263,7 +271,7 @@ void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity&
                 // Back already: pulled toward the centre, then projected again from there.
                 const Vec3 c = cells.center(domain, v);
                 const bool last = halvings[v] >= kHalvings;
-                before[i] = last ? c : c + 0.5 * (before[i] - c);
+                before[i] = towardCentre(c, before[i], halvings[v]);
                 halvings[v] = (unsigned char)std::min(int(halvings[v]) + 1, 255);
                 Vec3 x = before[i];
                 bool on = false;

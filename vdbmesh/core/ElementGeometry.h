@@ -117,26 +117,20 @@ inline bool quadCornerFails(double q, double aa, double bb, double threshold)
 template <typename PointAt>
 bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, double threshold)
 {
-    // The points by coordinate, each read straight from its source: a copied Vec3 array was
-    // read back from the stack by wider loads than it was stored with (store-forwarding stalls).
-    double px[4], py[4], pz[4];
-    for (int c = 0; c < 4; ++c) {
-        const Vec3& point = pointAt(quad[c]);
-        px[c] = point.x();
-        py[c] = point.y();
-        pz[c] = point.z();
-    }
+    const Vec3 p[4] = {pointAt(quad[0]), pointAt(quad[1]), pointAt(quad[2]), pointAt(quad[3])};
     // Corner c's vectors are edge c and minus edge c - 1. Rounding is symmetric, so x - y is
     // exactly -(y - x) and a x (-e) exactly e x a: every value below has the bits of its
     // counterpart in quadMinScaledCornerArea, from four edges instead of eight vectors. The
     // edges are kept by coordinate and the four corners worked out before any test (Vec3's
     // own cross and dot, spelled out in their order of operations), which the compiler keeps
-    // in registers and pairs: this test runs on every boundary quad, twice.
+    // in registers and pairs: this test runs on every boundary quad at least once.
     double ex[4], ey[4], ez[4], squared[4], q[4];
     for (int c = 0; c < 4; ++c) {
-        ex[c] = px[(c + 1) % 4] - px[c];
-        ey[c] = py[(c + 1) % 4] - py[c];
-        ez[c] = pz[(c + 1) % 4] - pz[c];
+        const Vec3& a = p[c];
+        const Vec3& b = p[(c + 1) % 4];
+        ex[c] = b.x() - a.x();
+        ey[c] = b.y() - a.y();
+        ez[c] = b.z() - a.z();
         squared[c] = ex[c] * ex[c] + ey[c] * ey[c] + ez[c] * ez[c];
     }
     for (int c = 0; c < 4; ++c) {

@@ -136,6 +136,11 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
             const double len = inward.length();
             if (len > 0) cornerNormals[q[c]].push_back(inward / len);
         }
+    // The layer's thickness at twin t: options.thickness of the mean boundary edge at its original.
+    auto fullOffset = [&](size_t t) {
+        const Index v = original[t];
+        return options.thickness * (edgeCount[v] ? edgeSum[v] / edgeCount[v] : 0.0);
+    };
     std::vector<double> offset(original.size());
     std::vector<Vec3> inward(original.size()), normalInward(original.size());
     for (size_t t = 0; t < original.size(); ++t) {
@@ -159,7 +164,7 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
         }
         d = blend;
         inward[t] = d;
-        offset[t] = options.thickness * (edgeCount[v] ? edgeSum[v] / edgeCount[v] : 0.0);
+        offset[t] = fullOffset(t);
     }
 
     HexMesh out;
@@ -210,9 +215,7 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
             // collapsed edge the smoother cannot open (condition numbers of 1e8 on the MRI
             // scan): those twins go back to a sixteenth of the thickness, for the untangler.
             for (size_t t = 0; t < original.size(); ++t)
-                if (shrink[t])
-                    offset[t] = options.thickness / 16.0 *
-                                (edgeCount[original[t]] ? edgeSum[original[t]] / edgeCount[original[t]] : 0.0);
+                if (shrink[t]) offset[t] = fullOffset(t) / 16.0;
             placeTwins();
             break;
         }
@@ -224,7 +227,7 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
                 offset[t] *= 0.5;
                 if (round == options.maxHalvings / 2 && !(inward[t] == normalInward[t])) {
                     inward[t] = normalInward[t];
-                    offset[t] = 0.5 * options.thickness * (edgeCount[original[t]] ? edgeSum[original[t]] / edgeCount[original[t]] : 0.0);
+                    offset[t] = 0.5 * fullOffset(t);
                 }
                 thinned[t] = 1;
             }
