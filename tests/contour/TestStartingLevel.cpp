@@ -188,6 +188,25 @@ TEST(StartingLevel, ExteriorAndIntervalMeshesChooseTheirLevel)
     }
 }
 
+// The exterior is the interior's complement, tie margin included: at voxel 0.02 the torus's
+// tangent planes z = +-0.4 run through grid points, whose values are float noise around the
+// isovalue. With the margin toward the exterior those points were in neither domain, and level
+// 1 failed the sign test there (level 0 for the exterior: 32 million hexes at voxel 0.012).
+TEST(StartingLevel, ExteriorOfATorusTouchingGridPointsKeepsTheInteriorsLevel)
+{
+    SampleParams p;
+    p.voxel = 0.02;
+    const Sample s = makeSample("torus", p);
+    ContourReport inside, outside;
+    contourHexes(s.volume, autoLevel(0.4), &inside);
+    ContourOptions exterior = autoLevel(0.4);
+    exterior.region = Region::Exterior;
+    const HexMesh mesh = contourHexes(s.volume, exterior, &outside);
+    EXPECT_GE(inside.level, 2);
+    EXPECT_EQ(outside.level, inside.level) << outside.notes.front();
+    EXPECT_EQ(boundaryEuler(mesh.boundary), (std::vector<long>{0, 2})); // the torus and the outer sphere
+}
+
 // -quad level=auto hands back the surface the level choice measured instead of contouring the
 // chosen level again: it must be exactly what contouring that level gives, with its report.
 TEST(StartingLevel, AutoLevelQuadSurfaceIsTheChosenLevelsContour)

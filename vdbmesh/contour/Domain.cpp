@@ -42,8 +42,6 @@ Term isoTerm(double iso, Inside inside, double tie)
     return t;
 }
 
-Inside opposite(Inside inside) { return inside == Inside::Below ? Inside::Above : Inside::Below; }
-
 /// Index bounding box of the leaf voxels on the material side of @a term (tiles included).
 openvdb::CoordBBox materialBoundingBox(const openvdb::FloatGrid& grid, const Term& term)
 {
@@ -125,7 +123,12 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
         domain.surfaceNames = {"isosurface"};
         break;
     case Region::Exterior: {
-        domain.terms.push_back(isoTerm(iso, opposite(volume.inside), tie));
+        // Exactly the complement of the interior: the tie band around the isovalue, outside the
+        // object, is exterior material (a margin toward the exterior would leave the points
+        // where the surface touches a grid point, a torus's tangent plane, in neither domain).
+        Term outside = isoTerm(iso, volume.inside, tie);
+        outside.sign = -outside.sign;
+        domain.terms.push_back(outside);
         // The outer sphere: centred on the object's bounding box, by default twice its radius.
         const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, isoTerm(iso, volume.inside, tie));
         if (box.empty())
