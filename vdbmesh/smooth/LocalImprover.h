@@ -143,7 +143,7 @@ public:
             if ((mKind[v] == Kind::Edge || mKind[v] == Kind::Fixed) && mTag[v] >= 0 && mProject)
                 mRelaxed[v] = Kind::Surface;
         mClasses = colourVertices(model.elements(), mIncident, mRelaxed);
-        mStep.assign(points.size(), 0.25);
+        mStep.assign(points.size(), kFirstStep);
         mTouched.assign(points.size(), 0);
     }
 
@@ -468,6 +468,11 @@ private:
     {
         int passes = 0;
         double firstGain = 0;
+        // Every phase starts from the first step again: a step remembered from the last phase
+        // (shrunk where its energy was steep, around a buffer layer's slivers) grows back only
+        // 1.5x per kept step: a worst corner whose vertex started the worst-first passes at a
+        // ten-thousandth of its size was still rising, that slowly, when they ended.
+        std::fill(mStep.begin(), mStep.end(), kFirstStep);
         for (int pass = 0; pass < budget; ++pass) {
             std::vector<char> moved;
             // After the first pass only the elements around a vertex that moved have changed.
@@ -549,6 +554,8 @@ private:
     /// few passes, while the passes would go on moving the others a little. (Shaping has no such
     /// stop: its late passes, of small gains, still open the worst corners.)
     static constexpr double kWorstStop = 1e-3;
+    /// A vertex's first descent step in a phase, as a fraction of its local size.
+    static constexpr double kFirstStep = 0.25;
     /// Worst-first passes visit only the vertices with a corner quality (scaled Jacobian, or
     /// conditionScale / kappa) within kWorstBand of the mesh's worst or under kWorstAbove. (All
     /// others took normalized steps on energies down to 1e-12, most of the phase's time; with
