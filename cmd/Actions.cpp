@@ -124,7 +124,7 @@ std::vector<ActionSpec> makeActions()
                      "corners; boundary vertices stay on their surface",
          {geoOption(),
           opt("buffer", T::Bool, "1", "hex meshes: insert a boundary buffer layer first (pillowing)"),
-          opt("iterations", T::Int, "50", "shape-optimization passes at most"),
+          opt("iterations", T::Int, "100", "shape-optimization passes at most"),
           opt("target", T::Double, "3", "condition number to aim under")},
          ""},
         {{"quality"}, "Print element quality and store per-element metrics on the mesh",
