@@ -888,14 +888,15 @@ private:
                     if (i || j || k) f(Vec3{double(i), double(j), double(k)});
     }
 
-    /// Up to innerSteps (shape passes: shapeSteps) line-searched descent steps of vertex @a v
+    /// Up to innerSteps (untangling: untangleSteps) line-searched descent steps of vertex @a v
     /// from @a x (energy and quality @a state), each kept only when better(); returns whether
     /// any was kept.
     bool descend(Neighbourhood& hood, Index v, Mode mode, const ScoreParams& params, double h, double delta,
                  Vec3& x, LocalEval& state)
     {
         bool moved = false;
-        const int steps = mode == Mode::Shape ? mOptions.shapeSteps : mOptions.innerSteps;
+        const bool untangling = mode == Mode::Untangle || mode == Mode::UntangleJacobian;
+        const int steps = untangling ? mOptions.untangleSteps : mOptions.innerSteps;
         for (int step = 0; step < steps; ++step) {
             // The line search below only needs a descent direction.
             Vec3 d = -gradientAt(hood, v, x, params, delta, state.energy);

@@ -101,15 +101,10 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
                           BufferLayerReport* report = nullptr);
 
 struct SmoothOptions {
-    /// Shape passes at most: each moves every active vertex up to shapeSteps gradient steps
+    /// Shape passes at most: each moves every active vertex up to innerSteps gradient steps
     /// down the sum of squared condition numbers of its corners. A phase stops early when a
     /// pass moves nothing; after the first pass only vertices near a moved one are active.
     int iterations = 100;
-    /// Descent steps per vertex visit in the shape passes. The shape energy couples every
-    /// vertex to its neighbours' moves, so one step and the next pass gain about what two more
-    /// steps in place would: on a 1.1M-hex adaptive mesh the shape passes took 20 s with one
-    /// step (100 passes at most) against 32 s with three (50), for the same worst element.
-    int shapeSteps = 1;
     /// Worst-first passes at most, after the shape passes: the same steps on a smooth minimum
     /// of the incident corner qualities (see sharpness), which lifts the worst corners.
     int worstPasses = 10;
@@ -123,7 +118,12 @@ struct SmoothOptions {
     bool untangle = true;      ///< remove inverted elements first (Laplacian, then the hinge energy)
     bool optimize = true;      ///< then maximize the worst incident corner quality per vertex
     int untanglePasses = 100;  ///< passes of the untangler at most
-    int innerSteps = 3;        ///< line-searched gradient steps per vertex and pass (but shape passes)
+    /// Line-searched descent steps per vertex visit in the optimization passes. Each vertex's
+    /// energy moves with its neighbours' moves, so one step and the next pass gain about what
+    /// more steps in place would: on a 1.1M-hex adaptive mesh smoothing took 24 s with one step
+    /// (100 shape passes at most) against 44 s with three (50), for the same worst element.
+    int innerSteps = 1;
+    int untangleSteps = 3;     ///< the same while untangling (a sliver's repair takes several)
     /// Sharpness of the smooth minimum the gradient follows: sum_k exp(-sharpness * q_k) over
     /// the incident corner qualities q_k. Larger follows the true worst more closely.
     double sharpness = 30.0;
