@@ -111,22 +111,55 @@ struct HexModel {
     /// gradientPart on the hex's points @a x (pointsOf).
     [[gnu::flatten]] Vec3 gradientPartOf(size_t, int m, const Vec3* x, const ScoreParams& p) const
     {
+        CornerEdges edges;
+        edges[m] = hexCornerEdges(x, m);
+        for (int i : kHexCornerNeighbours[m]) edges[i] = hexCornerEdges(x, i);
+        return movingGradient(m, hexCentreAxes(x), edges, p);
+    }
+
+    /// scorePartOf(moving) and gradientPartOf together, on axes worked out once: the same
+    /// sums in the same order as the two calls, so the same bits. The smoother's first descent
+    /// step needs both at the vertex's own position.
+    [[gnu::flatten]] Vec3 scoreAndGradientPartOf(const Vec3* x, int m, const ScoreParams& p, LocalEval& ev,
+                                                 bool& inverted) const
+    {
+        const unsigned mask = kMovingCorners[m];
+        LocalEval sum = ev;
+        bool anyInverted = inverted;
+        const auto axes = hexCentreAxes(x);
+        scoreHexPoint(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, sum, anyInverted);
+        CornerEdges edges;
+        for (int i = 0; i < 8; ++i) {
+            if (!(mask >> i & 1u)) continue;
+            edges[i] = hexCornerEdges(x, i);
+            scoreHexPoint(edges[i][0], edges[i][1], edges[i][2], 1.0, true, p, sum, anyInverted);
+        }
+        ev = sum;
+        inverted = anyInverted;
+        return movingGradient(m, axes, edges, p);
+    }
+
+    /// Per corner, its three edges (hexCornerEdges); only the moving corners' are filled.
+    using CornerEdges = std::array<std::array<Vec3, 3>, 8>;
+
+    /// The gradient of the moving points' energy with respect to corner @a m, from the centre's
+    /// @a axes and the edges of m and its three neighbours.
+    static Vec3 movingGradient(int m, const std::array<Vec3, 3>& axes, const CornerEdges& edges, const ScoreParams& p)
+    {
         Vec3 d[3];
         // The centre's axes are sums of opposite faces: corner m counts + on the far ones.
-        const auto axes = hexCentreAxes(x);
         hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
         const bool far[3] = {m == 1 || m == 2 || m == 5 || m == 6, m == 2 || m == 3 || m == 6 || m == 7, m >= 4};
         Vec3 g(0.0);
         for (int k = 0; k < 3; ++k) g += far[k] ? d[k] : -d[k];
         // Corner m moves all three of its axes; each edge neighbour, the one axis toward m.
-        const auto own = hexCornerEdges(x, m);
+        const auto& own = edges[m];
         hexPointEnergyGradient(own[0], own[1], own[2], 1.0, true, p, 0x7u, d);
         g -= d[0] + d[1] + d[2];
         for (int i : kHexCornerNeighbours[m]) {
             const auto& n = kHexCornerNeighbours[i];
             const int k = n[0] == m ? 0 : n[1] == m ? 1 : 2;
-            const auto edges = hexCornerEdges(x, i);
-            hexPointEnergyGradient(edges[0], edges[1], edges[2], 1.0, true, p, 1u << k, d);
+            hexPointEnergyGradient(edges[i][0], edges[i][1], edges[i][2], 1.0, true, p, 1u << k, d);
             g += d[k];
         }
         return g;

@@ -663,6 +663,22 @@ private:
         return ev;
     }
 
+    /// evalAt and gradientAt at @a y together (exact-gradient models): the same bits as the two.
+    LocalEval evalWithGradient(Neighbourhood& hood, const Vec3& y, const ScoreParams& params, Vec3& gradient) const
+    {
+        hood.place(y);
+        LocalEval ev = hood.fixed;
+        gradient = Vec3(0.0);
+        if constexpr (Model::kExactGradient) {
+            for (const auto& item : hood.items) {
+                bool inverted = item.fixedInverted;
+                gradient += mModel.scoreAndGradientPartOf(item.x.data(), item.corner, params, ev, inverted);
+                ev.inverted += inverted;
+            }
+        }
+        return ev;
+    }
+
     /// Whether @a y is better() than @a old for the vertex of @a hood, its measures in @a s.
     /// The scoring stops early (@a s then partial) once the trial cannot pass: as elements add,
     /// the energy only grows (no term is negative), the inverted count too, the worst scaled
@@ -891,15 +907,16 @@ private:
     /// Up to innerSteps (untangling: untangleSteps) line-searched descent steps of vertex @a v
     /// from @a x (energy and quality @a state), each kept only when better(); returns whether
     /// any was kept.
+    /// @param first  if given, the energy's gradient at @a x (evalWithGradient's)
     bool descend(Neighbourhood& hood, Index v, Mode mode, const ScoreParams& params, double h, double delta,
-                 Vec3& x, LocalEval& state)
+                 Vec3& x, LocalEval& state, const Vec3* first = nullptr)
     {
         bool moved = false;
         const bool untangling = mode == Mode::Untangle || mode == Mode::UntangleJacobian;
         const int steps = untangling ? mOptions.untangleSteps : mOptions.innerSteps;
         for (int step = 0; step < steps; ++step) {
             // The line search below only needs a descent direction.
-            Vec3 d = -gradientAt(hood, v, x, params, delta, state.energy);
+            Vec3 d = -(step == 0 && first ? *first : gradientAt(hood, v, x, params, delta, state.energy));
             if (!constrainDirection(v, d)) break;
             const double len = d.length();
             if (!(len > 0) || !std::isfinite(len)) break;
@@ -942,7 +959,9 @@ private:
         gather(v, params, hood);
 
         Vec3 x = mPoints[v];
-        LocalEval state = evalAt(hood, v, x, params);
+        Vec3 gradient(0.0);
+        const bool withGradient = Model::kExactGradient && !untangling;
+        LocalEval state = withGradient ? evalWithGradient(hood, x, params, gradient) : evalAt(hood, v, x, params);
         const double startEnergy = state.energy;
         if (!untangling && skipped(mode, state, params.conditionScale)) return false;
         bool moved = false;
@@ -972,7 +991,7 @@ private:
                 shortest = std::min(shortest, (mPoints[*u] - x).length());
             delta = std::max(1e-4 * std::min(h, 10.0 * shortest), 1e-9 * h);
         }
-        moved = descend(hood, v, mode, params, h, delta, x, state) || moved;
+        moved = descend(hood, v, mode, params, h, delta, x, state, withGradient ? &gradient : nullptr) || moved;
         if (!moved && mode == Mode::Worst && state.minScaled < mOptions.featureFloor)
             moved = patternSearch(hood, v, h, params, x, state);
         if (!moved) return false;
