@@ -121,7 +121,7 @@ struct SmoothOptions {
     /// Line-searched descent steps per vertex visit in the optimization passes. Each vertex's
     /// energy moves with its neighbours' moves, so one step and the next pass gain about what
     /// more steps in place would: on a 1.1M-hex adaptive mesh smoothing took 24 s with one step
-    /// (100 shape passes at most) against 44 s with three (50), for the same worst element.
+    /// (100 shape passes at most) against 42 s with three (50), for the same worst element.
     int innerSteps = 1;
     int untangleSteps = 3;     ///< the same while untangling (a sliver's repair takes several)
     /// Sharpness of the smooth minimum the gradient follows: sum_k exp(-sharpness * q_k) over
