@@ -126,11 +126,12 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
         // Exactly the complement of the interior: the tie band around the isovalue, outside the
         // object, is exterior material (a margin toward the exterior would leave the points
         // where the surface touches a grid point, a torus's tangent plane, in neither domain).
-        Term outside = isoTerm(iso, volume.inside, tie);
+        const Term inside = isoTerm(iso, volume.inside, tie);
+        Term outside = inside;
         outside.sign = -outside.sign;
         domain.terms.push_back(outside);
         // The outer sphere: centred on the object's bounding box, by default twice its radius.
-        const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, isoTerm(iso, volume.inside, tie));
+        const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, inside);
         if (box.empty())
             throw InputError(volume.source, "nothing is inside the isosurface at iso " + str(iso));
         Vec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());

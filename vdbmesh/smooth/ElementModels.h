@@ -38,6 +38,9 @@ struct HexModel {
         for (const auto& e : kHexEdges) f(h[e[0]], h[e[1]]);
     }
 
+    /// Per corner, its three edges (hexCornerEdges); only the corners asked for are filled.
+    using CornerEdges = std::array<std::array<Vec3, 3>, 8>;
+
     /// Nodes per element: the engine keeps this many points per incident element.
     static constexpr int kCorners = 8;
     /// Verdict points that move with one corner (the centre, the corner, its three neighbours).
@@ -81,17 +84,22 @@ struct HexModel {
 
     /// The hot kernel of the smoother (with gradientPartOf): flattened, so that its small
     /// geometry helpers are inlined here even where the engine's large loops exhaust the inliner.
+    /// @a axes, @a edges: if given, the centre's axes and the scored corners' edges, kept for
+    /// movingGradient.
     [[gnu::flatten]] void scorePoints(const Vec3* x, unsigned corners, bool centre, const ScoreParams& p,
-                                      LocalEval& ev, bool& inverted) const
+                                      LocalEval& ev, bool& inverted, std::array<Vec3, 3>* axes = nullptr,
+                                      CornerEdges* edges = nullptr) const
     {
         if (centre) {
-            const auto axes = hexCentreAxes(x);
-            scoreHexPoint(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, ev, inverted);
+            const auto a = hexCentreAxes(x);
+            if (axes) *axes = a;
+            scoreHexPoint(a[0], a[1], a[2], 1.0 / 64.0, false, p, ev, inverted);
         }
         for (int i = 0; i < 8; ++i) {
             if (!(corners >> i & 1u)) continue;
-            const auto edges = hexCornerEdges(x, i);
-            scoreHexPoint(edges[0], edges[1], edges[2], 1.0, true, p, ev, inverted);
+            const auto e = hexCornerEdges(x, i);
+            if (edges) (*edges)[i] = e;
+            scoreHexPoint(e[0], e[1], e[2], 1.0, true, p, ev, inverted);
         }
     }
 
@@ -123,24 +131,11 @@ struct HexModel {
     [[gnu::flatten]] Vec3 scoreAndGradientPartOf(const Vec3* x, int m, const ScoreParams& p, LocalEval& ev,
                                                  bool& inverted) const
     {
-        const unsigned mask = kMovingCorners[m];
-        LocalEval sum = ev;
-        bool anyInverted = inverted;
-        const auto axes = hexCentreAxes(x);
-        scoreHexPoint(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, sum, anyInverted);
+        std::array<Vec3, 3> axes;
         CornerEdges edges;
-        for (int i = 0; i < 8; ++i) {
-            if (!(mask >> i & 1u)) continue;
-            edges[i] = hexCornerEdges(x, i);
-            scoreHexPoint(edges[i][0], edges[i][1], edges[i][2], 1.0, true, p, sum, anyInverted);
-        }
-        ev = sum;
-        inverted = anyInverted;
+        scorePoints(x, kMovingCorners[m], true, p, ev, inverted, &axes, &edges);
         return movingGradient(m, axes, edges, p);
     }
-
-    /// Per corner, its three edges (hexCornerEdges); only the moving corners' are filled.
-    using CornerEdges = std::array<std::array<Vec3, 3>, 8>;
 
     /// The gradient of the moving points' energy with respect to corner @a m, from the centre's
     /// @a axes and the edges of m and its three neighbours.
