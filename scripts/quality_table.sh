@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Quality after smoothing, one line per shape: the README's quality table (Verdict convention).
 # Usage: scripts/quality_table.sh [path/to/vdbmesh]   (default build/cmd/vdbmesh)
-# Shapes: the reference surfaces of ../shared/data/surfaces, analytic shapes (uniform and
+# Shapes: the reference surfaces of tests/data/surfaces, analytic shapes (uniform and
 # adaptive), the gmsh-doc CAD part and the volpack MRI scan where those files exist.
 set -u
 here="$(cd "$(dirname "$0")/.." && pwd)"
 tool="${1:-$here/build/cmd/vdbmesh}"
-surfaces="$here/../shared/data/surfaces"
+surfaces="$here/tests/data/surfaces"
 cad="${CAD_STL:-$(dirname "$(dirname "$tool")")/test_data/component8.stl}"
 mri=/usr/share/doc/libvolpack1-dev/examples/brainsmall.den
 printf '%-16s %9s %8s %8s %9s %7s %8s %9s\n' shape hexes minSJ meanSJ maxCond '>0.5' inverted seconds

@@ -107,7 +107,7 @@ void meshAndCheck(const std::string& path, int dim)
 
 TEST(RealMeshes, KittenGenusOne)
 {
-    const std::string kitten = std::string(VDBMESH_SOURCE_DIR) + "/../shared/data/surfaces/kitten.obj";
+    const std::string kitten = std::string(VDBMESH_SOURCE_DIR) + "/tests/data/surfaces/kitten.obj";
     ASSERT_EQ(triangleFileEuler(kitten), std::vector<long>{0});
     meshAndCheck(kitten, 80);
 }

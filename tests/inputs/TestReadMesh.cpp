@@ -91,7 +91,7 @@ ReadOptions voxel(double size)
 
 TEST(ReadMesh, BunnyObjEnclosesItsVolume)
 {
-    const std::string path = "/work/shared/data/surfaces/bunny.obj";
+    const std::string path = std::string(VDBMESH_SOURCE_DIR) + "/tests/data/surfaces/bunny.obj";
     // Volume by the divergence theorem over the file's own triangles (parsed here).
     std::istringstream in(readFile(path));
     ASSERT_TRUE(in.str().size() > 1000) << "missing " << path;

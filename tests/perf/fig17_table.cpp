@@ -3,7 +3,7 @@
 // surface, interior hex and exterior hex meshes. Adaptive = feature error (eps, depth) from the
 // chosen level. Not a test: it measures. Usage:
 //   fig17_table [eps=0.4] [depth=6] [kitten=PATH] [dim=N]
-// (kitten: the OBJ to voxelize, default ../shared/data/surfaces/kitten.obj beside the source
+// (kitten: the OBJ to voxelize, default tests/data/surfaces/kitten.obj in the source
 // tree; dim: voxels along its longest axis, default 128).
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/Error.h"
@@ -72,7 +72,7 @@ int main(int argc, char** argv)
     criteria.kind = RefineCriteria::Kind::Feature;
     criteria.eps = 0.4;
     criteria.depth = 6; // until nothing is flagged: from 64-voxel cells, 4 passes reach 1 voxel
-    std::string kitten = (std::filesystem::path(VDBMESH_SOURCE_DIR) / ".." / "shared" / "data" / "surfaces" / "kitten.obj").string();
+    std::string kitten = (std::filesystem::path(VDBMESH_SOURCE_DIR) / "tests" / "data" / "surfaces" / "kitten.obj").string();
     int dim = 128;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];

@@ -18,7 +18,7 @@ TEST(SmoothRealShapes, BunnyEarTipsReachTheTarget)
 {
     ReadOptions ro;
     ro.dim = 48;
-    const Volume volume = readVolume(std::string(VDBMESH_SOURCE_DIR) + "/../shared/data/surfaces/bunny.obj", ro);
+    const Volume volume = readVolume(std::string(VDBMESH_SOURCE_DIR) + "/tests/data/surfaces/bunny.obj", ro);
     ContourOptions co;
     co.autoLevel = true; // the CLI's default
     const HexMesh contoured = contourHexes(volume, co);
