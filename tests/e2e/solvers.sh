@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Real clients on real vdbmesh output: a smoothed hex mesh of a sphere level set made by
-# vdb_tool is read by Gmsh (all Jacobians positive) and solved on by CalculiX (patch test).
+# vdb_tool, and an exterior mesh around it, are read by Gmsh (all Jacobians positive); the first is
+# solved on by CalculiX (patch test).
 set -euo pipefail
 VDBMESH=$1
 SRC=$2
@@ -13,7 +14,10 @@ vdb_tool -sphere r=1 voxel=0.1 -write "$T/sphere.vdb" >/dev/null
 # CalculiX reads real fields of at most 20 characters.
 long=$(awk '/^\*NODE/{f=1;next} /^\*/{f=0} f' "$T/mesh.inp" | tr ',' '\n' | awk '{gsub(/ /,"")} length($0)>20' | head -1)
 [ -z "$long" ] || { echo "mesh.inp has a field wider than 20 characters: $long"; exit 1; }
-for f in mesh.msh mesh.vtk; do
+# The air around it too: an exterior mesh up to the default outer sphere, smoothed.
+"$VDBMESH" -read "$T/sphere.vdb" -hex region=exterior -smooth -write "$T/exterior.msh" >"$T/log.txt" 2>&1 \
+  || { cat "$T/log.txt"; exit 1; }
+for f in mesh.msh mesh.vtk exterior.msh; do
   cat > "$T/check.geo" <<GEO
 Merge "$f";
 Plugin(AnalyseMeshQuality).JacobianDeterminant = 1;
