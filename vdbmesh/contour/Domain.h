@@ -163,11 +163,30 @@ public:
     double value(int term, const Vec3& fineIndex) const
     {
         const Term& t = mDomain.terms[term];
-        if (t.kind == Term::Kind::Grid) {
-            const double v = openvdb::tools::BoxSampler::sample(mAccessor, fineIndex);
-            return t.sign * (v - t.iso);
-        }
+        if (t.kind == Term::Kind::Grid) return t.sign * (double(boxSample(fineIndex)) - t.iso);
         return (mDomain.indexToWorld(fineIndex) - t.center).length() - t.radius;
+    }
+
+    /// BoxSampler::sample of the grid at @a fineIndex, with its bits; where the eight corners
+    /// lie in one leaf (7 in 8 points along each axis) they are read from it directly, not
+    /// through eight accessor look-ups.
+    float boxSample(const Vec3& fineIndex) const
+    {
+        const openvdb::Vec3i base = HalfVoxelStencil::floorOf(fineIndex);
+        const openvdb::Vec3R uvw = fineIndex - base;
+        const openvdb::Coord c(base);
+        float data[2][2][2];
+        const openvdb::FloatTree::LeafNodeType* leaf = mAccessor.probeConstLeaf(c);
+        const openvdb::Coord local = leaf ? c - leaf->origin() : openvdb::Coord(7);
+        if (local.x() < 7 && local.y() < 7 && local.z() < 7) {
+            const openvdb::Index o = openvdb::FloatTree::LeafNodeType::coordToOffset(local);
+            for (int x = 0; x < 2; ++x)
+                for (int y = 0; y < 2; ++y)
+                    for (int z = 0; z < 2; ++z) data[x][y][z] = leaf->getValue(o + (x << 6) + (y << 3) + z);
+        } else {
+            openvdb::tools::BoxSampler::getValues(data, mAccessor, c);
+        }
+        return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
     }
 
     /// World-space gradient of g_j at a fine index-space position.
