@@ -40,6 +40,7 @@ void expectIdentical(const QualityReport& a, const QualityReport& b)
     EXPECT_EQ(a.above02, b.above02);
     EXPECT_EQ(a.above05, b.above05);
     EXPECT_EQ(a.above08, b.above08);
+    EXPECT_EQ(a.worstElement, b.worstElement);
     for (int k = 0; k < kMetricCount; ++k) {
         // Bitwise equality: the reduction order must not depend on the thread count.
         EXPECT_EQ(a.metrics[k].best, b.metrics[k].best) << k;
@@ -72,6 +73,36 @@ TEST(MeasureQuality, SameResultWithOneAndTwoThreads)
         EXPECT_GT(r1.inverted, 0u) << "the jitter should invert some elements";
         EXPECT_LT(r1.inverted, r1.elements);
     }
+}
+
+TEST(MeasureQuality, NamesTheWorstElementAndWhereItIs)
+{
+    // Scaled Jacobians 0.55, 0.15, 0.85, 0.15: the first of the two worst is named; each hex is
+    // moved to its own place, so its centre tells it from the others.
+    std::vector<std::array<Vec3, 8>> hexes;
+    int k = 0;
+    for (double s : {0.55, 0.15, 0.85, 0.15}) {
+        auto h = shearedHex(std::asin(s));
+        for (Vec3& x : h) x += Vec3(10.0 * k, -3.0 * k, 0.5);
+        hexes.push_back(h);
+        ++k;
+    }
+    const HexMesh mesh = meshOfHexes(hexes);
+    const QualityReport r = measureQuality(mesh, Convention::Verdict);
+    EXPECT_EQ(r.worstElement, 1u);
+    Vec3 centre(0.0);
+    for (const Vec3& x : hexes[1]) centre += x / 8.0;
+    EXPECT_LT((r.worstCentre - centre).length(), 1e-12);
+    const std::string table = formatQualityTable(r);
+    EXPECT_NE(table.find("worst scaled Jacobian: hex 1 "), std::string::npos) << table;
+
+    // An inverted element is worse than any valid one.
+    hexes.push_back(hexes[2]);
+    std::swap(hexes.back()[0], hexes.back()[4]);
+    std::swap(hexes.back()[1], hexes.back()[5]);
+    std::swap(hexes.back()[2], hexes.back()[6]);
+    std::swap(hexes.back()[3], hexes.back()[7]);
+    EXPECT_EQ(measureQuality(meshOfHexes(hexes), Convention::Verdict).worstElement, 4u);
 }
 
 TEST(MeasureQuality, StatisticsOfConstructedMesh)

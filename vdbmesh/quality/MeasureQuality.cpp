@@ -163,6 +163,20 @@ void checkIndices(const MeshT& mesh, const std::vector<std::array<Index, N>>& ce
     }
 }
 
+Vec3 elementCentre(const HexMesh& mesh, size_t e)
+{
+    Vec3 c(0.0);
+    for (Index v : mesh.hexes[e]) c += mesh.points[v];
+    return c / 8.0;
+}
+
+Vec3 elementCentre(const QuadMesh& mesh, size_t e)
+{
+    Vec3 c(0.0);
+    for (Index v : mesh.quads[e]) c += mesh.points[v];
+    return c / 4.0;
+}
+
 template <typename MeshT>
 QualityReport measure(const MeshT& mesh, size_t elements, const char* type, Convention c,
                       std::vector<DataArray>* arrays)
@@ -205,6 +219,18 @@ QualityReport measure(const MeshT& mesh, size_t elements, const char* type, Conv
         histLo[k] = s.histMin;
         histWidth[k] = (s.histMax - s.histMin) / kHistogramBins;
     }
+
+    // Serial, so the first of equal minima is the one named whatever the thread count.
+    const int sj = int(Metric::ScaledJacobian);
+    double worst = std::numeric_limits<double>::infinity();
+    for (size_t e = 0; e < elements; ++e) {
+        const double v = metricDefined(values[e][sj]) ? values[e][sj] : -std::numeric_limits<double>::infinity();
+        if (v < worst) {
+            worst = v;
+            report.worstElement = e;
+        }
+    }
+    if (elements > 0) report.worstCentre = elementCentre(mesh, report.worstElement);
 
     CountBins counts(values.data(), histLo, histWidth);
     tbb::parallel_reduce(tbb::blocked_range<size_t>(0, elements, kGrain), counts);

@@ -99,6 +99,11 @@ struct QualityReport {
     size_t vertices = 0, elements = 0, inverted = 0; ///< inverted: Jacobian <= 0
     std::array<MetricStats, kMetricCount> metrics;
     double above02 = 0, above05 = 0, above08 = 0; ///< fraction with scaled Jacobian above
+    /// The element of the smallest scaled Jacobian (an undefined one first; the lowest index
+    /// among equals), as its index in the mesh's element list (the cell id of a written .vtu),
+    /// and its centre (the mean of its vertices). Meaningless when there are no elements.
+    size_t worstElement = 0;
+    Vec3 worstCentre{0.0};
 };
 
 /// Per-element values (one array per metric, named by metricName) and a report.
@@ -116,6 +121,7 @@ QualityReport measureQuality(const QuadMesh& mesh, Convention c, std::vector<Dat
 /// metric            best        average     worst
 /// jacobian          ...
 /// inverted: 0   scaled Jacobian > 0.2: 100.0%  > 0.5: 98.1%  > 0.8: 60.2%
+/// worst scaled Jacobian: hex 812 (0-based, the cell id of a written .vtu) at (0.91, -0.02, 0.33)
 /// @endcode
 std::string formatQualityTable(const QualityReport& report);
 

@@ -81,6 +81,12 @@ std::string formatQualityTable(const QualityReport& report)
     }
     out << "inverted: " << report.inverted << "   scaled Jacobian > 0.2: " << percent(report.above02)
         << "  > 0.5: " << percent(report.above05) << "  > 0.8: " << percent(report.above08) << "\n";
+    if (report.elements > 0) {
+        const Vec3& c = report.worstCentre;
+        out << "worst scaled Jacobian: " << report.elementType << " " << report.worstElement
+            << " (0-based, the cell id of a written .vtu) at (" << formatValue(c.x()) << ", "
+            << formatValue(c.y()) << ", " << formatValue(c.z()) << ")\n";
+    }
     for (const MetricStats& s : report.metrics) {
         if (s.undefined == 0) continue;
         out << metricName(s.metric) << " undefined for " << s.undefined
