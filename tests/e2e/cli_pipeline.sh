@@ -16,6 +16,25 @@ fail() { echo "FAIL: $*"; exit 1; }
 grep -q "VTKFile" "$T/out.vtu" || fail "out.vtu is not a VTK XML file"
 grep -q "scaled_jacobian" "$T/out.vtu" || fail "out.vtu lacks the scaled_jacobian array from -quality"
 [ -s "$T/quality.txt" ] || fail "-quality printed nothing"
+# The element it names as the worst is the .vtu cell of the smallest scaled_jacobian, at the centre it gives.
+worst=$(sed -n 's/^worst scaled Jacobian: hex \([0-9]*\) .* at (\(.*\))$/\1 \2/p' "$T/quality.txt")
+[ -n "$worst" ] || fail "-quality did not name its worst element: $(cat "$T/quality.txt")"
+if /usr/bin/python3 -c "import vtk" 2>/dev/null; then
+    /usr/bin/python3 - "$T/out.vtu" $worst <<'PY' || fail "-quality's worst element ($worst) is not the .vtu's"
+import sys, vtk
+r = vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(sys.argv[1]); r.Update(); g = r.GetOutput()
+a = g.GetCellData().GetArray("scaled_jacobian")
+values = [a.GetValue(i) for i in range(a.GetNumberOfTuples())]
+cell = min(range(len(values)), key=lambda i: (values[i], i))
+named = int(sys.argv[2])
+centre = [float(x.strip(",")) for x in sys.argv[3:6]]
+c = g.GetCell(named)
+mean = [sum(g.GetPoint(c.GetPointId(k))[d] for k in range(8)) / 8 for d in range(3)]
+ok = values[named] == values[cell] and all(abs(m - x) < 1e-3 for m, x in zip(mean, centre))
+print("worst element", named, "vtu argmin", cell, "centre", centre, "cell mean", mean)
+sys.exit(0 if ok else 1)
+PY
+fi
 
 # The default level=auto picks a level for every region and says which.
 for region in "region=exterior" "region=interval iso=-0.04 iso2=0.04"; do
