@@ -7,10 +7,11 @@ set -u
 here="$(cd "$(dirname "$0")/.." && pwd)"
 tool="${1:-$here/build/cmd/vdbmesh}"
 surfaces="$here/tests/data/surfaces"
-cad="${CAD_STL:-$(dirname "$(dirname "$tool")")/test_data/component8.stl}"
+test_data="$(dirname "$(dirname "$tool")")/test_data" # what the tests unpack into the build tree
+cad="${CAD_STL:-$test_data/component8.stl}"
 mri=/usr/share/doc/libvolpack1-dev/examples/brainsmall.den
-# Without the package installed, the copy the tests unpack into the build tree.
-[ -f "$mri" ] || mri="$(find "$(dirname "$(dirname "$tool")")/test_data" -name brainsmall.den 2>/dev/null | head -1)"
+# Without the package installed, the tests' copy.
+[ -f "$mri" ] || mri="$(find "$test_data" -name brainsmall.den 2>/dev/null | head -1)"
 printf '%-16s %9s %8s %8s %9s %7s %8s %9s\n' shape hexes minSJ meanSJ maxCond '>0.5' inverted seconds
 row() {
     local name="$1"; shift
@@ -38,5 +39,5 @@ row box -box voxel=0.05 -hex level=0
 row sphere-roi -sphere voxel=0.012 -hex err=roi roi=sphere:0.7,0,0,0.5
 row torus-feature -torus voxel=0.012 -hex err=feature eps=0.2
 [ -f "$cad" ] && row cad-component8 -read "$cad" dim=64 -hex
-[ -n "$mri" ] && [ -f "$mri" ] && row mri-level1 -read "$mri" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=1
+[ -f "$mri" ] && row mri-level1 -read "$mri" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=1
 exit 0

@@ -163,24 +163,20 @@ void checkIndices(const MeshT& mesh, const std::vector<std::array<Index, N>>& ce
     }
 }
 
-Vec3 elementCentre(const HexMesh& mesh, size_t e)
+/// The mean of an element's vertices.
+template <size_t N>
+Vec3 elementCentre(const std::vector<Vec3>& points, const std::array<Index, N>& cell)
 {
     Vec3 c(0.0);
-    for (Index v : mesh.hexes[e]) c += mesh.points[v];
-    return c / 8.0;
+    for (Index v : cell) c += points[v];
+    return c / double(N);
 }
 
-Vec3 elementCentre(const QuadMesh& mesh, size_t e)
+template <typename MeshT, size_t N>
+QualityReport measure(const MeshT& mesh, const std::vector<std::array<Index, N>>& cells, const char* type,
+                      Convention c, std::vector<DataArray>* arrays)
 {
-    Vec3 c(0.0);
-    for (Index v : mesh.quads[e]) c += mesh.points[v];
-    return c / 4.0;
-}
-
-template <typename MeshT>
-QualityReport measure(const MeshT& mesh, size_t elements, const char* type, Convention c,
-                      std::vector<DataArray>* arrays)
-{
+    const size_t elements = cells.size();
     std::vector<MetricValues> values(elements);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, elements, 1024),
                       MeasureElements<MeshT>{&mesh, c, values.data()});
@@ -230,7 +226,7 @@ QualityReport measure(const MeshT& mesh, size_t elements, const char* type, Conv
             report.worstElement = e;
         }
     }
-    if (elements > 0) report.worstCentre = elementCentre(mesh, report.worstElement);
+    if (elements > 0) report.worstCentre = elementCentre(mesh.points, cells[report.worstElement]);
 
     CountBins counts(values.data(), histLo, histWidth);
     tbb::parallel_reduce(tbb::blocked_range<size_t>(0, elements, kGrain), counts);
@@ -255,13 +251,13 @@ QualityReport measure(const MeshT& mesh, size_t elements, const char* type, Conv
 QualityReport measureQuality(const HexMesh& mesh, Convention c, std::vector<DataArray>* arrays)
 {
     checkIndices(mesh, mesh.hexes, "hex");
-    return measure(mesh, mesh.hexes.size(), "hex", c, arrays);
+    return measure(mesh, mesh.hexes, "hex", c, arrays);
 }
 
 QualityReport measureQuality(const QuadMesh& mesh, Convention c, std::vector<DataArray>* arrays)
 {
     checkIndices(mesh, mesh.quads, "quad");
-    return measure(mesh, mesh.quads.size(), "quad", c, arrays);
+    return measure(mesh, mesh.quads, "quad", c, arrays);
 }
 
 } // namespace vdbmesh
