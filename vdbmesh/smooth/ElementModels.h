@@ -7,6 +7,7 @@
 #include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/smooth/LocalImprover.h"
 #include "vdbmesh/smooth/PointEnergy.h"
+#include "vdbmesh/smooth/ShapeKernel.h"
 
 #include <array>
 #include <vector>
@@ -82,6 +83,19 @@ struct HexModel {
         scorePoints(x, moving ? mask : ~mask & 0xFFu, moving, p, ev, inverted);
     }
 
+    /// Whether hex @a x is inverted at a Verdict point that does not move with its corner @a c
+    /// (scorePartOf's flag for the fixed part, from the four Jacobians alone).
+    static bool fixedPartInverted(const Vec3* x, int c)
+    {
+        const unsigned fixed = ~kMovingCorners[c] & 0xFFu;
+        for (int i = 0; i < 8; ++i) {
+            if (!(fixed >> i & 1u)) continue;
+            const auto e = hexCornerEdges(x, i);
+            if (tripleProduct(e[0], e[1], e[2]) <= 0) return true;
+        }
+        return false;
+    }
+
     /// The hot kernel of the smoother (with gradientPartOf): flattened, so that its small
     /// geometry helpers are inlined here even where the engine's large loops exhaust the inliner.
     /// @a axes, @a edges: if given, the centre's axes and the scored corners' edges, kept for
@@ -105,6 +119,47 @@ struct HexModel {
 
     /// The energy's derivatives are exact (PointEnergy.h).
     static constexpr bool kExactGradient = true;
+
+    /// Shape passes score the moving points through ShapePoints (addShapePoints).
+    static constexpr bool kShapeKernel = true;
+
+    /// Sets points @a first.. of @a out to the Verdict points of hex @a x that move with its
+    /// corner @a m (kMovingPoints of them), in scorePoints' order (the centre, then the corners
+    /// by index), each as axes affine in the corner's position: the centre's axes hold it with
+    /// sign +1 on their far faces, -1 on the near ones; corner m's edges start at it (-1); a
+    /// neighbour's edge toward it ends there (+1).
+    static void setShapePoints(const Vec3* x, int m, ShapePoints& out, size_t first)
+    {
+        Vec3 base[3];
+        double sign[3];
+        Vec3 without[8];
+        for (int i = 0; i < 8; ++i) without[i] = i == m ? Vec3(0.0) : x[i];
+        const auto centre = hexCentreAxes(without);
+        const bool far[3] = {m == 1 || m == 2 || m == 5 || m == 6, m == 2 || m == 3 || m == 6 || m == 7, m >= 4};
+        for (int k = 0; k < 3; ++k) {
+            base[k] = centre[k];
+            sign[k] = far[k] ? 1.0 : -1.0;
+        }
+        out.set(first++, base, sign, false);
+        const unsigned mask = kMovingCorners[m];
+        for (int i = 0; i < 8; ++i) {
+            if (!(mask >> i & 1u)) continue;
+            const auto& n = kHexCornerNeighbours[i];
+            for (int k = 0; k < 3; ++k) {
+                if (i == m) {
+                    base[k] = x[n[k]];
+                    sign[k] = -1.0;
+                } else if (n[k] == m) {
+                    base[k] = -x[i];
+                    sign[k] = 1.0;
+                } else {
+                    base[k] = x[n[k]] - x[i];
+                    sign[k] = 0.0;
+                }
+            }
+            out.set(first++, base, sign, true);
+        }
+    }
 
     /// d energy / d x of the Verdict points of hex @a e that move with its corner @a m (the
     /// centre, m and m's three edge neighbours).
@@ -239,6 +294,9 @@ struct QuadModel {
         scorePartOf(e, x, c, moving, p, ev, inverted);
     }
 
+    /// No point of a quad stays put when one of its vertices moves.
+    static bool fixedPartInverted(const Vec3*, int) { return false; }
+
     void scorePartOf(size_t e, const Vec3* x, int, bool moving, const ScoreParams& p, LocalEval& ev,
                      bool& inverted) const
     {
@@ -253,6 +311,8 @@ struct QuadModel {
 
     /// The corners' normal makes exact derivatives long: the engine takes differences.
     static constexpr bool kExactGradient = false;
+    static constexpr bool kShapeKernel = false;
+    static void setShapePoints(const Vec3*, int, ShapePoints&, size_t) {}
     template <typename PointAt> Vec3 gradientPart(size_t, int, const PointAt&, const ScoreParams&) const
     {
         return Vec3(0.0);

@@ -9,6 +9,7 @@
 
 #include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/quality/Quality.h"
+#include "vdbmesh/smooth/ShapeKernel.h"
 #include "vdbmesh/smooth/Smooth.h"
 
 #include <tbb/parallel_for.h>
@@ -616,6 +617,10 @@ private:
         };
         LocalEval fixed;
         std::vector<Item> items;
+        /// In shape passes (models with kShapeKernel): the moving points of all items, which
+        /// then score trials instead of the items' points (these stay at the start).
+        ShapePoints shape;
+        bool kernel = false;
 
         /// Puts the vertex at @a y in every element.
         void place(const Vec3& y)
@@ -626,7 +631,9 @@ private:
         }
     };
 
-    void gather(Index v, const ScoreParams& params, Neighbourhood& hood) const
+    /// Copies the elements around @a v into @a hood and scores their fixed part (hood.fixed);
+    /// without @a scoreFixed only whether each is inverted there (see improveVertex).
+    void gather(Index v, const ScoreParams& params, Neighbourhood& hood, bool scoreFixed = true) const
     {
         hood.fixed = LocalEval{};
         hood.items.clear();
@@ -641,8 +648,22 @@ private:
             hood.items.push_back({*e, corner, slots, false, {}});
             typename Neighbourhood::Item& item = hood.items.back();
             mModel.pointsOf(*e, at, item.x.data());
-            mModel.scorePartOf(*e, item.x.data(), corner, false, params, hood.fixed, item.fixedInverted);
+            if (scoreFixed) mModel.scorePartOf(*e, item.x.data(), corner, false, params, hood.fixed, item.fixedInverted);
+            else item.fixedInverted = mModel.fixedPartInverted(item.x.data(), corner);
         }
+    }
+
+    /// skipped() for a visit whose fixed part went unscored (@a state: the moving part): only
+    /// a vertex whose moving part alone is skipped can be, and then the fixed part decides.
+    bool skippedWithFixed(const Neighbourhood& hood, Mode mode, const LocalEval& state, const ScoreParams& params) const
+    {
+        if (!skipped(mode, state, params.conditionScale)) return false;
+        LocalEval full = state;
+        for (const auto& item : hood.items) {
+            bool inverted = false;
+            mModel.scorePartOf(item.element, item.x.data(), item.corner, false, params, full, inverted);
+        }
+        return skipped(mode, full, params.conditionScale);
     }
 
     /// Adds to @a ev the points of @a item that move with the vertex, and the element if it is
@@ -654,9 +675,50 @@ private:
         ev.inverted += inverted;
     }
 
+    /// Readies hood.shape for the visit of a shape pass (when the model has the kernel and the
+    /// vertex holds one corner of each of its elements).
+    void prepareKernel(Neighbourhood& hood, Mode mode) const
+    {
+        hood.kernel = false;
+        if constexpr (Model::kShapeKernel) {
+            if (mode != Mode::Shape) return;
+            for (const auto& item : hood.items)
+                if (item.slots != 1u << item.corner) return;
+            hood.shape.resize(hood.items.size() * Model::kMovingPoints);
+            for (size_t i = 0; i < hood.items.size(); ++i)
+                mModel.setShapePoints(hood.items[i].x.data(), hood.items[i].corner, hood.shape,
+                                      i * Model::kMovingPoints);
+            hood.kernel = true;
+        }
+    }
+
+    /// The measures of the vertex of @a hood at @a y from hood.shape (and, if asked, the
+    /// energy's gradient there): evalAt's sums in its order.
+    LocalEval kernelEval(Neighbourhood& hood, const Vec3& y, Vec3* gradient) const
+    {
+        ShapePoints& shape = hood.shape;
+        shape.evaluate(y, gradient != nullptr);
+        LocalEval ev = hood.fixed;
+        if (gradient) *gradient = Vec3(0.0);
+        size_t p = 0;
+        for (const auto& item : hood.items) {
+            bool inverted = item.fixedInverted;
+            for (size_t k = 0; k < Model::kMovingPoints; ++k, ++p) {
+                inverted = inverted || shape.det(p) <= 0;
+                ev.minScaled = std::min(ev.minScaled, shape.scaled(p));
+                if (shape.corner(p)) ev.maxCondition = std::max(ev.maxCondition, shape.condition(p));
+                ev.energy += shape.energy(p);
+                if (gradient) *gradient += shape.gradient(p);
+            }
+            ev.inverted += inverted;
+        }
+        return ev;
+    }
+
     /// evalAt for the vertex of @a hood, its other vertices where they are.
     LocalEval evalAt(Neighbourhood& hood, Index, const Vec3& y, const ScoreParams& params) const
     {
+        if (hood.kernel) return kernelEval(hood, y, nullptr);
         hood.place(y);
         LocalEval ev = hood.fixed;
         for (const auto& item : hood.items) addMovingPart(item, params, ev);
@@ -666,6 +728,7 @@ private:
     /// evalAt and gradientAt at @a y together (exact-gradient models): the same bits as the two.
     LocalEval evalWithGradient(Neighbourhood& hood, const Vec3& y, const ScoreParams& params, Vec3& gradient) const
     {
+        if (hood.kernel) return kernelEval(hood, y, &gradient);
         hood.place(y);
         LocalEval ev = hood.fixed;
         gradient = Vec3(0.0);
@@ -687,6 +750,10 @@ private:
     bool evalBetter(Neighbourhood& hood, const Vec3& y, const ScoreParams& params, Mode mode, const LocalEval& old,
                     LocalEval& s) const
     {
+        if (hood.kernel) {
+            s = kernelEval(hood, y, nullptr);
+            return better(mode, s, old);
+        }
         hood.place(y);
         s = hood.fixed;
         for (size_t i = 0; i < hood.items.size(); ++i) {
@@ -710,6 +777,10 @@ private:
                     double energy) const
     {
         Vec3 g(0.0);
+        if (hood.kernel) {
+            kernelEval(hood, x, &g);
+            return g;
+        }
         if constexpr (Model::kExactGradient) {
             hood.place(x);
             for (const auto& item : hood.items)
@@ -955,15 +1026,23 @@ private:
         params.conditionScale = conditionScale();
         params.size = h;
         if (!untangling && mScoresCurrent && skippedByScores(v, mode, params.conditionScale)) return false;
+        // Shaping weighs a trial against the start by the moving points alone: the fixed ones
+        // add the same energy to both, and they lie above the pass's floor and under its
+        // ceiling (every kept move keeps all points so), which is all better() asks of them.
+        // So they are scored only where skipped() needs them.
+        const bool scoreFixed = mode != Mode::Shape;
         thread_local Neighbourhood hood;
-        gather(v, params, hood);
+        gather(v, params, hood, scoreFixed);
+        prepareKernel(hood, mode);
 
         Vec3 x = mPoints[v];
         Vec3 gradient(0.0);
         const bool withGradient = Model::kExactGradient && !untangling;
         LocalEval state = withGradient ? evalWithGradient(hood, x, params, gradient) : evalAt(hood, v, x, params);
         const double startEnergy = state.energy;
-        if (!untangling && skipped(mode, state, params.conditionScale)) return false;
+        if (!untangling && (scoreFixed ? skipped(mode, state, params.conditionScale)
+                                       : skippedWithFixed(hood, mode, state, params)))
+            return false;
         bool moved = false;
 
         if (untangling) {

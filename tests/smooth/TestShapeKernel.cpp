@@ -1,0 +1,91 @@
+// The vectorized shape kernel (ShapeKernel.h) scores a hex's moving Verdict points as the scalar
+// model does (ElementModels.h): the same bits at the corners, the centre within round-off (its
+// axes are summed in another order), and the same energy gradient, for good, poor and inverted
+// hexes and every corner.
+#include "vdbmesh/smooth/ElementModels.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace vdbmesh;
+using namespace vdbmesh::smooth::internal;
+
+namespace {
+
+const Vec3 kUnitCube[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+
+/// The scalar model's measures of one Verdict point (axes a, b, c) in the shape mode.
+LocalEval scalarPoint(const std::array<Vec3, 3>& axes, bool corner)
+{
+    ScoreParams p;
+    p.mode = Mode::Shape;
+    LocalEval ev;
+    bool inverted = false;
+    scoreHexPoint(axes[0], axes[1], axes[2], corner ? 1.0 : 1.0 / 64.0, corner, p, ev, inverted);
+    return ev;
+}
+
+} // namespace
+
+TEST(ShapeKernel, ScoresLikeTheScalarModel)
+{
+    std::mt19937 generator(5);
+    auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
+    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
+    const std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    ScoreParams params;
+    params.mode = Mode::Shape;
+    int inverted = 0, compared = 0;
+    for (double amplitude : {0.05, 0.3, 0.8}) {
+        for (int trial = 0; trial < 30; ++trial) {
+            std::vector<Vec3> points(kUnitCube, kUnitCube + 8);
+            for (Vec3& x : points)
+                for (int a = 0; a < 3; ++a) x[a] += amplitude * uniform();
+            for (int m = 0; m < 8; ++m) {
+                ShapePoints shape;
+                shape.resize(HexModel::kMovingPoints);
+                HexModel::setShapePoints(points.data(), m, shape, 0);
+                // A trial position away from where the points were taken.
+                std::vector<Vec3> moved = points;
+                for (int a = 0; a < 3; ++a) moved[m][a] += 0.2 * amplitude * uniform();
+                shape.evaluate(moved[m], true);
+
+                // The moving points in the kernel's order: the centre, then corners by index.
+                std::vector<std::array<Vec3, 3>> axes{hexCentreAxes(moved)};
+                for (int i = 0; i < 8; ++i)
+                    if (kMovingCorners[m] >> i & 1u) axes.push_back(hexCornerEdges(moved, i));
+                ASSERT_EQ(axes.size(), shape.size());
+                for (size_t k = 0; k < axes.size(); ++k) {
+                    const bool corner = k > 0;
+                    EXPECT_EQ(shape.corner(k), corner);
+                    const LocalEval s = scalarPoint(axes[k], corner);
+                    inverted += shape.det(k) <= 0;
+                    if (corner) {
+                        // Corner edges are the same differences: the same bits.
+                        EXPECT_EQ(shape.scaled(k), s.minScaled) << "corner " << m << " point " << k;
+                        EXPECT_EQ(shape.energy(k), s.energy) << "corner " << m << " point " << k;
+                        EXPECT_EQ(shape.condition(k), s.maxCondition) << "corner " << m << " point " << k;
+                    } else {
+                        EXPECT_NEAR(shape.scaled(k), s.minScaled, 1e-12);
+                        EXPECT_NEAR(shape.energy(k), s.energy, 1e-10 * std::abs(s.energy));
+                    }
+                }
+
+                // The summed gradient is the scalar model's exact one.
+                Vec3 gradient(0.0);
+                for (size_t k = 0; k < shape.size(); ++k) gradient += shape.gradient(k);
+                auto at = [&](Index u) -> const Vec3& { return moved[u]; };
+                const Vec3 exact = model.gradientPart(0, m, at, params);
+                const double scale = std::max(exact.length(), 1e-12);
+                EXPECT_LT((gradient - exact).length(), 1e-9 * scale)
+                    << "corner " << m << ": kernel " << gradient << " vs model " << exact;
+                ++compared;
+            }
+        }
+    }
+    EXPECT_EQ(compared, 3 * 30 * 8);
+    EXPECT_GT(inverted, 20); // the strong distortions invert points, whose gradient is compared too
+}
