@@ -59,10 +59,10 @@ vdbmesh_stage(quality vdbmesh_core)
 vdbmesh_stage(contour vdbmesh_core)
 vdbmesh_stage(refine vdbmesh_contour ZLIB::ZLIB)
 vdbmesh_stage(smooth vdbmesh_contour vdbmesh_quality)
-# The shape kernel's loops vectorize only if a square root need not set errno and a masked
+# The point kernel's loops vectorize only if a square root need not set errno and a masked
 # division need not trap; no fused multiply-adds, so its AVX2 clone and its default one give
 # the same bits.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/vdbmesh/smooth/ShapeKernel.cpp PROPERTIES
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/vdbmesh/smooth/PointKernel.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 if(VDBMESH_WITH_ITK)

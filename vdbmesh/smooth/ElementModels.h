@@ -7,7 +7,7 @@
 #include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/smooth/LocalImprover.h"
 #include "vdbmesh/smooth/PointEnergy.h"
-#include "vdbmesh/smooth/ShapeKernel.h"
+#include "vdbmesh/smooth/PointKernel.h"
 
 #include <array>
 #include <vector>
@@ -120,15 +120,15 @@ struct HexModel {
     /// The energy's derivatives are exact (PointEnergy.h).
     static constexpr bool kExactGradient = true;
 
-    /// Shape passes score the moving points through ShapePoints (addShapePoints).
-    static constexpr bool kShapeKernel = true;
+    /// Optimization passes score the moving points through MovingPoints (setMovingPoints).
+    static constexpr bool kPointKernel = true;
 
     /// Sets points @a first.. of @a out to the Verdict points of hex @a x that move with its
     /// corner @a m (kMovingPoints of them), in scorePoints' order (the centre, then the corners
     /// by index), each as axes affine in the corner's position: the centre's axes hold it with
     /// sign +1 on their far faces, -1 on the near ones; corner m's edges start at it (-1); a
     /// neighbour's edge toward it ends there (+1).
-    static void setShapePoints(const Vec3* x, int m, ShapePoints& out, size_t first)
+    static void setMovingPoints(const Vec3* x, int m, MovingPoints& out, size_t first)
     {
         Vec3 base[3];
         double sign[3];
@@ -311,8 +311,8 @@ struct QuadModel {
 
     /// The corners' normal makes exact derivatives long: the engine takes differences.
     static constexpr bool kExactGradient = false;
-    static constexpr bool kShapeKernel = false;
-    static void setShapePoints(const Vec3*, int, ShapePoints&, size_t) {}
+    static constexpr bool kPointKernel = false;
+    static void setMovingPoints(const Vec3*, int, MovingPoints&, size_t) {}
     template <typename PointAt> Vec3 gradientPart(size_t, int, const PointAt&, const ScoreParams&) const
     {
         return Vec3(0.0);

@@ -9,7 +9,7 @@
 
 #include "vdbmesh/core/StageTimes.h"
 #include "vdbmesh/quality/Quality.h"
-#include "vdbmesh/smooth/ShapeKernel.h"
+#include "vdbmesh/smooth/PointKernel.h"
 #include "vdbmesh/smooth/Smooth.h"
 
 #include <tbb/parallel_for.h>
@@ -617,9 +617,9 @@ private:
         };
         LocalEval fixed;
         std::vector<Item> items;
-        /// In shape passes (models with kShapeKernel): the moving points of all items, which
-        /// then score trials instead of the items' points (these stay at the start).
-        ShapePoints shape;
+        /// In optimization passes (models with kPointKernel): the moving points of all items,
+        /// which then score trials instead of the items' points (these stay at the start).
+        MovingPoints moving;
         bool kernel = false;
 
         /// Puts the vertex at @a y in every element.
@@ -675,40 +675,41 @@ private:
         ev.inverted += inverted;
     }
 
-    /// Readies hood.shape for the visit of a shape pass (when the model has the kernel and the
-    /// vertex holds one corner of each of its elements).
-    void prepareKernel(Neighbourhood& hood, Mode mode) const
+    /// Readies hood.moving for the visit of an optimization pass (when the model has the
+    /// kernel and the vertex holds one corner of each of its elements).
+    void prepareKernel(Neighbourhood& hood, Mode mode, const ScoreParams& params) const
     {
         hood.kernel = false;
-        if constexpr (Model::kShapeKernel) {
-            if (mode != Mode::Shape) return;
+        if constexpr (Model::kPointKernel) {
+            if (mode != Mode::Shape && mode != Mode::Worst) return;
             for (const auto& item : hood.items)
                 if (item.slots != 1u << item.corner) return;
-            hood.shape.resize(hood.items.size() * Model::kMovingPoints);
+            hood.moving.setEnergy(mode == Mode::Worst, params.sharpness, params.conditionScale);
+            hood.moving.resize(hood.items.size() * Model::kMovingPoints);
             for (size_t i = 0; i < hood.items.size(); ++i)
-                mModel.setShapePoints(hood.items[i].x.data(), hood.items[i].corner, hood.shape,
-                                      i * Model::kMovingPoints);
+                mModel.setMovingPoints(hood.items[i].x.data(), hood.items[i].corner, hood.moving,
+                                       i * Model::kMovingPoints);
             hood.kernel = true;
         }
     }
 
-    /// The measures of the vertex of @a hood at @a y from hood.shape (and, if asked, the
+    /// The measures of the vertex of @a hood at @a y from hood.moving (and, if asked, the
     /// energy's gradient there): evalAt's sums in its order.
     LocalEval kernelEval(Neighbourhood& hood, const Vec3& y, Vec3* gradient) const
     {
-        ShapePoints& shape = hood.shape;
-        shape.evaluate(y, gradient != nullptr);
+        MovingPoints& points = hood.moving;
+        points.evaluate(y, gradient != nullptr);
         LocalEval ev = hood.fixed;
         if (gradient) *gradient = Vec3(0.0);
         size_t p = 0;
         for (const auto& item : hood.items) {
             bool inverted = item.fixedInverted;
             for (size_t k = 0; k < Model::kMovingPoints; ++k, ++p) {
-                inverted = inverted || shape.det(p) <= 0;
-                ev.minScaled = std::min(ev.minScaled, shape.scaled(p));
-                if (shape.corner(p)) ev.maxCondition = std::max(ev.maxCondition, shape.condition(p));
-                ev.energy += shape.energy(p);
-                if (gradient) *gradient += shape.gradient(p);
+                inverted = inverted || points.det(p) <= 0;
+                ev.minScaled = std::min(ev.minScaled, points.scaled(p));
+                if (points.corner(p)) ev.maxCondition = std::max(ev.maxCondition, points.condition(p));
+                ev.energy += points.energy(p);
+                if (gradient) *gradient += points.gradient(p);
             }
             ev.inverted += inverted;
         }
@@ -1033,7 +1034,7 @@ private:
         const bool scoreFixed = mode != Mode::Shape;
         thread_local Neighbourhood hood;
         gather(v, params, hood, scoreFixed);
-        prepareKernel(hood, mode);
+        prepareKernel(hood, mode, params);
 
         Vec3 x = mPoints[v];
         Vec3 gradient(0.0);

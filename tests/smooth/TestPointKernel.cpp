@@ -1,7 +1,8 @@
-// The vectorized shape kernel (ShapeKernel.h) scores a hex's moving Verdict points as the scalar
-// model does (ElementModels.h): the same bits at the corners, the centre within round-off (its
-// axes are summed in another order), and the same energy gradient, for good, poor and inverted
-// hexes and every corner.
+// The vectorized point kernel (PointKernel.h) scores a hex's moving Verdict points as the scalar
+// model does (ElementModels.h), in both optimization energies: the shape energy with the same
+// bits at the corners and the centre within round-off (its axes are summed in another order),
+// the worst-first one within round-off (its own exp), and the same energy gradient, for good,
+// poor and inverted hexes and every corner.
 #include "vdbmesh/smooth/ElementModels.h"
 
 #include <gtest/gtest.h>
@@ -16,20 +17,16 @@ namespace {
 
 const Vec3 kUnitCube[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
 
-/// The scalar model's measures of one Verdict point (axes a, b, c) in the shape mode.
-LocalEval scalarPoint(const std::array<Vec3, 3>& axes, bool corner)
+/// The scalar model's measures of one Verdict point (axes a, b, c).
+LocalEval scalarPoint(const std::array<Vec3, 3>& axes, bool corner, const ScoreParams& p)
 {
-    ScoreParams p;
-    p.mode = Mode::Shape;
     LocalEval ev;
     bool inverted = false;
     scoreHexPoint(axes[0], axes[1], axes[2], corner ? 1.0 : 1.0 / 64.0, corner, p, ev, inverted);
     return ev;
 }
 
-} // namespace
-
-TEST(ShapeKernel, ScoresLikeTheScalarModel)
+void compareWithScalarModel(Mode mode)
 {
     std::mt19937 generator(5);
     auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
@@ -37,7 +34,10 @@ TEST(ShapeKernel, ScoresLikeTheScalarModel)
     const std::vector<Quad> none;
     HexModel model{&hexes, &none, {}};
     ScoreParams params;
-    params.mode = Mode::Shape;
+    params.mode = mode;
+    params.sharpness = 30.0;
+    params.conditionScale = 1.8;
+    const bool worst = mode == Mode::Worst;
     int inverted = 0, compared = 0;
     for (double amplitude : {0.05, 0.3, 0.8}) {
         for (int trial = 0; trial < 30; ++trial) {
@@ -45,9 +45,10 @@ TEST(ShapeKernel, ScoresLikeTheScalarModel)
             for (Vec3& x : points)
                 for (int a = 0; a < 3; ++a) x[a] += amplitude * uniform();
             for (int m = 0; m < 8; ++m) {
-                ShapePoints shape;
+                MovingPoints shape;
+                shape.setEnergy(worst, params.sharpness, params.conditionScale);
                 shape.resize(HexModel::kMovingPoints);
-                HexModel::setShapePoints(points.data(), m, shape, 0);
+                HexModel::setMovingPoints(points.data(), m, shape, 0);
                 // A trial position away from where the points were taken.
                 std::vector<Vec3> moved = points;
                 for (int a = 0; a < 3; ++a) moved[m][a] += 0.2 * amplitude * uniform();
@@ -61,13 +62,14 @@ TEST(ShapeKernel, ScoresLikeTheScalarModel)
                 for (size_t k = 0; k < axes.size(); ++k) {
                     const bool corner = k > 0;
                     EXPECT_EQ(shape.corner(k), corner);
-                    const LocalEval s = scalarPoint(axes[k], corner);
+                    const LocalEval s = scalarPoint(axes[k], corner, params);
                     inverted += shape.det(k) <= 0;
                     if (corner) {
-                        // Corner edges are the same differences: the same bits.
+                        // Corner edges are the same differences: the same bits (but for exp).
                         EXPECT_EQ(shape.scaled(k), s.minScaled) << "corner " << m << " point " << k;
-                        EXPECT_EQ(shape.energy(k), s.energy) << "corner " << m << " point " << k;
                         EXPECT_EQ(shape.condition(k), s.maxCondition) << "corner " << m << " point " << k;
+                        if (worst) EXPECT_NEAR(shape.energy(k), s.energy, 1e-13 * s.energy);
+                        else EXPECT_EQ(shape.energy(k), s.energy) << "corner " << m << " point " << k;
                     } else {
                         EXPECT_NEAR(shape.scaled(k), s.minScaled, 1e-12);
                         EXPECT_NEAR(shape.energy(k), s.energy, 1e-10 * std::abs(s.energy));
@@ -88,4 +90,22 @@ TEST(ShapeKernel, ScoresLikeTheScalarModel)
     }
     EXPECT_EQ(compared, 3 * 30 * 8);
     EXPECT_GT(inverted, 20); // the strong distortions invert points, whose gradient is compared too
+}
+
+} // namespace
+
+TEST(PointKernel, ShapeEnergyAsTheScalarModel) { compareWithScalarModel(Mode::Shape); }
+
+TEST(PointKernel, WorstFirstEnergyAsTheScalarModel) { compareWithScalarModel(Mode::Worst); }
+
+TEST(PointKernel, ExpWithinAFewUnitsInTheLastPlace)
+{
+    double worst = 0;
+    for (double x = -700.0; x <= 600.0; x += 0.0137) {
+        const double exact = std::exp(x);
+        worst = std::max(worst, std::abs(vectorExp(x) - exact) / exact);
+    }
+    EXPECT_LT(worst, 1e-15);
+    EXPECT_EQ(vectorExp(0.0), 1.0);
+    EXPECT_EQ(vectorExp(1000.0), vectorExp(600.0)); // clamped, as penalty() clamps its exponent
 }

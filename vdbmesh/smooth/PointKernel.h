@@ -1,7 +1,7 @@
-/// @file ShapeKernel.h
-/// @brief The shape energy (PointEnergy.h, Mode::Shape) of all the Verdict points that move with
-/// one vertex at once, one array per coordinate, so that the compiler runs several points
-/// through one vector register. Internal to vdbmesh/smooth.
+/// @file PointKernel.h
+/// @brief The optimization energies (PointEnergy.h: Mode::Shape and Mode::Worst) of all the
+/// Verdict points that move with one vertex at once, one array per coordinate, so that the
+/// compiler runs several points through one vector register. Internal to vdbmesh/smooth.
 ///
 /// Each moving point's three axes are affine in the vertex's position y: axis k = base_k +
 /// sign_k y with sign_k in {-1, 0, 1} (a hex corner's edge from or to the vertex, or not
@@ -19,26 +19,36 @@ namespace vdbmesh {
 namespace smooth {
 namespace internal {
 
-class ShapePoints {
+class MovingPoints {
 public:
+    /// The energy evaluate() scores: the shape energy (sum of squared condition numbers), or
+    /// the worst-first one (exp(-sharpness q) of each scaled Jacobian, and of each corner's
+    /// conditionScale / kappa).
+    void setEnergy(bool worst, double sharpness, double conditionScale)
+    {
+        mWorst = worst;
+        mSharpness = sharpness;
+        mConditionScale = conditionScale;
+    }
+
     /// Makes room for @a n points, to be set by set().
     void resize(size_t n);
     /// Point @a p has axes base[k] + sign[k] y; @a corner: a hex corner (its condition number
-    /// counts in the worst), else the centre (only its energy does).
+    /// counts in the worst), else the centre.
     void set(size_t p, const Vec3 base[3], const double sign[3], bool corner)
     {
         for (int k = 0; k < 3; ++k) {
             for (int j = 0; j < 3; ++j) mBase[3 * k + j][p] = base[k][j];
             mSign[k][p] = sign[k];
         }
-        mCorner[p] = corner;
+        mCorner[p] = corner ? 1.0 : 0.0;
     }
     size_t size() const { return mCorner.size(); }
     bool corner(size_t p) const { return mCorner[p] != 0; }
 
     /// Scores every point with the vertex at @a y: det(), scaled(), condition() (kMetricUndefined
-    /// where det <= 1e-30), energy() as scoreHexPoint in Mode::Shape; with @a withGradient also
-    /// gradient(p), d energy(p) / d y.
+    /// where det <= 1e-30) and energy() as scoreHexPoint does; with @a withGradient also
+    /// gradient(p), d energy(p) / d y, as hexPointEnergyGradient.
     void evaluate(const Vec3& y, bool withGradient);
 
     double det(size_t p) const { return mDet[p]; }
@@ -48,11 +58,17 @@ public:
     Vec3 gradient(size_t p) const { return Vec3(mGradient[0][p], mGradient[1][p], mGradient[2][p]); }
 
 private:
+    bool mWorst = false;
+    double mSharpness = 0, mConditionScale = 0;
     std::vector<double> mBase[9]; ///< axis k, coordinate j: mBase[3 k + j]
     std::vector<double> mSign[3];
-    std::vector<char> mCorner;
+    std::vector<double> mCorner;  ///< 1 for a corner, 0 for the centre
     std::vector<double> mDet, mScaled, mCondition, mEnergy, mGradient[3];
 };
+
+/// exp(x) for x in [-700, 600] (clamped there), to a few units in the last place: a form the
+/// compiler vectorizes (libm's exp is a call per value). Exposed for its test.
+double vectorExp(double x);
 
 } // namespace internal
 } // namespace smooth
