@@ -1018,15 +1018,16 @@ private:
     bool improveVertex(Index v, Mode mode)
     {
         if (mKind[v] == Kind::Fixed) return false;
-        const double h = localSize(v);
-        if (!(h > 0)) return false;
         ScoreParams params;
         params.mode = mode;
         const bool untangling = mode == Mode::Untangle || mode == Mode::UntangleJacobian;
         params.sharpness = untangling ? 10.0 : mOptions.sharpness;
         params.conditionScale = conditionScale();
-        params.size = h;
+        // The element scores decide most visits before anything is measured.
         if (!untangling && mScoresCurrent && skippedByScores(v, mode, params.conditionScale)) return false;
+        const double h = localSize(v);
+        if (!(h > 0)) return false;
+        params.size = h;
         // Shaping weighs a trial against the start by the moving points alone: the fixed ones
         // add the same energy to both, and they lie above the pass's floor and under its
         // ceiling (every kept move keeps all points so), which is all better() asks of them.
