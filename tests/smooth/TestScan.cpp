@@ -8,6 +8,7 @@
 #include "support/MeshChecks.h"
 #include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/inputs/ReadVolume.h"
+#include "vdbmesh/refine/Adapt.h"
 
 #include <gtest/gtest.h>
 #include <openvdb/tools/Clip.h>
@@ -154,4 +155,53 @@ TEST(SmoothScan, MriFoldUntangledByTheJacobianStage)
     const test::HexCheck h = test::checkHexes(mesh);
     EXPECT_TRUE(h.conforming) << h.problem;
     EXPECT_TRUE(h.boundaryMatches) << h.problem;
+}
+
+// The whole scan at level 2 with a refined region: the untangler frees a few boundary vertices
+// of inverted elements from their surface. One of them used to run away from the mesh: a
+// flat element far out is valid and, to the worst-first energy, better than an inverted one,
+// and each step grew with the vertex's edges, until it sat 400 voxels outside the scan with
+// its hexes at scaled Jacobian 4e-5. No vertex now leaves the box of its elements' other points
+// grown by its local size when smoothing began.
+TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
+{
+    const std::string den =
+        test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den");
+    ReadOptions o;
+    o.dims = std::array<int, 3>{128, 128, 84};
+    o.offset = 62;
+    o.type = "uint8";
+    o.iso = 60;
+    const Volume volume = readVolume(den, o);
+    ContourOptions co;
+    co.level = 2;
+    const HexMesh contoured = contourHexes(volume, co);
+    const SurfaceProjector project = isosurfaceProjector(volume, co);
+    RefineCriteria criteria;
+    criteria.kind = RefineCriteria::Kind::Roi;
+    addRegionOfInterest(criteria, "sphere:64,64,42,25");
+    const HexMesh refined = adaptHexes(contoured, criteria, volume, *o.iso, project);
+    ASSERT_GT(refined.hexes.size(), 2 * contoured.hexes.size());
+    HexMesh mesh = insertBufferLayer(refined);
+    SmoothReport r;
+    smoothHexMesh(mesh, project, SmoothOptions{}, &r);
+    const QualityReport after = measureQuality(mesh, Convention::Verdict);
+    std::cout << test::qualityRow("MRI level 2 + ROI smoothed", after) << "\n";
+
+    const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(127, 127, 83)); // the dims read
+    const openvdb::BBoxd world = volume.grid->transform().indexToWorld(box);
+    const double voxel = volume.grid->voxelSize()[0];
+    size_t outside = 0;
+    for (const Vec3& p : mesh.points)
+        for (int a = 0; a < 3; ++a)
+            if (p[a] < world.min()[a] - 2 * voxel || p[a] > world.max()[a] + 2 * voxel) {
+                ++outside;
+                break;
+            }
+    EXPECT_EQ(outside, 0u);
+    EXPECT_EQ(after.inverted, 0u);
+    // 0.18 now (4e-5 with the runaway vertex); the scan target is 0.3.
+    EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, 0.1);
+    const test::HexCheck h = test::checkHexes(mesh);
+    EXPECT_TRUE(h.conforming) << h.problem;
 }

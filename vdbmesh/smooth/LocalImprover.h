@@ -146,6 +146,10 @@ public:
         mClasses = colourVertices(model.elements(), mIncident, mRelaxed);
         mStep.assign(points.size(), kFirstStep);
         mTouched.assign(points.size(), 0);
+        mReach.resize(points.size());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t v = r.begin(); v != r.end(); ++v) mReach[v] = localSize(Index(v));
+        });
     }
 
     size_t colours() const { return mClasses.size(); }
@@ -340,7 +344,7 @@ public:
             double t = 1.0, reached = 0.0;
             for (int k = 0; k <= 10; ++k, t *= 0.5) {
                 const Vec3 y = x + (target - x) * t;
-                if (kept(evalAt(Index(v), y, params), now)) {
+                if (withinReach(Index(v), y) && kept(evalAt(Index(v), y, params), now)) {
                     mPoints[v] = y;
                     reached = t;
                     break;
@@ -404,7 +408,7 @@ private:
         double t = 1.0;
         for (int k = 0; k <= 10 && t > reached; ++k, t *= 0.5) {
             for (size_t i = 0; i < group.size(); ++i) trial[i] = start[i] + offset * (t * group[i].second);
-            if (!kept(evaluate(trial), before)) continue;
+            if (!withinReach(v, trial[0]) || !kept(evaluate(trial), before)) continue;
             for (size_t i = 0; i < group.size(); ++i) mPoints[group[i].first] = trial[i];
             reached = t;
             return true;
@@ -520,6 +524,7 @@ private:
             double t = 1.0;
             for (int k = 0; k <= 10; ++k, t *= 0.5) {
                 const Vec3 y = x + (target - x) * t;
+                if (!withinReach(Index(v), y)) continue;
                 const LocalEval s = evalAt(Index(v), y, params);
                 if (s.inverted <= now.inverted && s.minScaled >= std::min(now.minScaled, 0.0)) {
                     mPoints[v] = y;
@@ -617,6 +622,7 @@ private:
         };
         LocalEval fixed;
         std::vector<Item> items;
+        Vec3 lo, hi; ///< where the vertex may go (withinReach)
         /// In optimization passes (models with kPointKernel): the moving points of all items,
         /// which then score trials instead of the items' points (these stay at the start).
         MovingPoints moving;
@@ -651,6 +657,42 @@ private:
             if (scoreFixed) mModel.scorePartOf(*e, item.x.data(), corner, false, params, hood.fixed, item.fixedInverted);
             else item.fixedInverted = mModel.fixedPartInverted(item.x.data(), corner);
         }
+        reachBox(v, hood.lo, hood.hi);
+    }
+
+    /// The box of the other points of @a v's elements, grown by the vertex's local size when
+    /// smoothing began (mReach). A vertex never leaves it: one set free by the untangler could
+    /// otherwise run away from the mesh, flattening its elements far out (a flat element is
+    /// valid and, to the worst-first energy, better than an inverted one), each step longer
+    /// than the last as its edges grow.
+    void reachBox(Index v, Vec3& lo, Vec3& hi) const
+    {
+        constexpr double kHuge = std::numeric_limits<double>::max();
+        lo = Vec3(kHuge);
+        hi = Vec3(-kHuge);
+        const auto& elements = mModel.elements();
+        for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
+            for (Index u : elements[*e]) {
+                if (u == v) continue;
+                lo = minComponent(lo, mPoints[u]);
+                hi = maxComponent(hi, mPoints[u]);
+            }
+        lo -= Vec3(mReach[v]);
+        hi += Vec3(mReach[v]);
+    }
+
+    static bool inBox(const Vec3& lo, const Vec3& hi, const Vec3& y)
+    {
+        return y.x() >= lo.x() && y.y() >= lo.y() && y.z() >= lo.z() && y.x() <= hi.x() && y.y() <= hi.y() &&
+               y.z() <= hi.z();
+    }
+
+    /// Whether @a v may move to @a y (see reachBox).
+    bool withinReach(Index v, const Vec3& y) const
+    {
+        Vec3 lo, hi;
+        reachBox(v, lo, hi);
+        return inBox(lo, hi, y);
     }
 
     /// skipped() for a visit whose fixed part went unscored (@a state: the moving part): only
@@ -751,6 +793,7 @@ private:
     bool evalBetter(Neighbourhood& hood, const Vec3& y, const ScoreParams& params, Mode mode, const LocalEval& old,
                     LocalEval& s) const
     {
+        if (!inBox(hood.lo, hood.hi, y)) return false;
         if (hood.kernel) {
             s = kernelEval(hood, y, nullptr);
             return better(mode, s, old);
@@ -951,6 +994,7 @@ private:
                 const double len = d.length();
                 if (!(len > 1e-12)) return;
                 const Vec3 y = constrain(v, x + d * (step * h / len));
+                if (!inBox(hood.lo, hood.hi, y)) return;
                 const LocalEval s = evalAt(hood, v, y, params);
                 if (s.inverted > state.inverted || s.maxCondition > ceiling) return;
                 if (s.minScaled > bestEval.minScaled) {
@@ -1142,6 +1186,7 @@ private:
     double mWorstSkip = 2.0; ///< worst-first: vertices whose corners are all above this stay
     std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
     std::vector<double> mGain; ///< per vertex, in a pass: the energy its move took off
+    std::vector<double> mReach; ///< per vertex: its local size when smoothing began (reachBox)
     std::vector<char> mTouched; ///< per vertex: moved by improveVertex since the elements were scored
     /// Per element, at its last scoring: its smallest scaled Jacobian and largest condition number.
     std::vector<double> mElementScaled, mElementCondition;
