@@ -20,9 +20,10 @@ using namespace vdbmesh;
 
 namespace {
 
-/// The scan as `-read brainsmall.den dims=128,128,84 offset=62 type=uint8 iso=60` reads it, cut
-/// to the index box [lo, hi] (outside it the background, so the cut is a flat face).
-Volume brainBox(const openvdb::Vec3d& lo, const openvdb::Vec3d& hi)
+constexpr double kBrainIso = 60;
+
+/// The scan as `-read brainsmall.den dims=128,128,84 offset=62 type=uint8 iso=60` reads it.
+Volume brainScan()
 {
     const std::string den =
         test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den");
@@ -30,8 +31,14 @@ Volume brainBox(const openvdb::Vec3d& lo, const openvdb::Vec3d& hi)
     o.dims = std::array<int, 3>{128, 128, 84};
     o.offset = 62;
     o.type = "uint8";
-    o.iso = 60;
-    Volume v = readVolume(den, o);
+    o.iso = kBrainIso;
+    return readVolume(den, o);
+}
+
+/// The scan cut to the index box [lo, hi] (outside it the background, so the cut is a flat face).
+Volume brainBox(const openvdb::Vec3d& lo, const openvdb::Vec3d& hi)
+{
+    Volume v = brainScan();
     const openvdb::math::Transform& xform = v.grid->transform();
     v.grid = openvdb::tools::clip(*v.grid, openvdb::BBoxd(xform.indexToWorld(lo), xform.indexToWorld(hi)));
     return v;
@@ -165,14 +172,7 @@ TEST(SmoothScan, MriFoldUntangledByTheJacobianStage)
 // grown by its local size when smoothing began.
 TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
 {
-    const std::string den =
-        test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den");
-    ReadOptions o;
-    o.dims = std::array<int, 3>{128, 128, 84};
-    o.offset = 62;
-    o.type = "uint8";
-    o.iso = 60;
-    const Volume volume = readVolume(den, o);
+    const Volume volume = brainScan();
     ContourOptions co;
     co.level = 2;
     const HexMesh contoured = contourHexes(volume, co);
@@ -180,7 +180,7 @@ TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
     RefineCriteria criteria;
     criteria.kind = RefineCriteria::Kind::Roi;
     addRegionOfInterest(criteria, "sphere:64,64,42,25");
-    const HexMesh refined = adaptHexes(contoured, criteria, volume, *o.iso, project);
+    const HexMesh refined = adaptHexes(contoured, criteria, volume, kBrainIso, project);
     ASSERT_GT(refined.hexes.size(), 2 * contoured.hexes.size());
     HexMesh mesh = insertBufferLayer(refined);
     SmoothReport r;
