@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Benchmarks (not part of the tests): install, build, then time contouring against OpenVDB's
 # tools::volumeToMesh on the same grids in the same process, with 1 and all threads, print the
-# per-stage times and peak memory of the largest runs, smoothing with 1 and all threads and the
-# paper's Fig. 17 table.
+# per-stage times and peak memory of the largest runs, smoothing with 1 and all threads, the
+# 1 M-hex pipeline and the paper's Fig. 17 table.
 #   bash scripts/bench.sh          # radii 100 and 200, r=1000 quad surface, Fig. 17 table
 #   bash scripts/bench.sh quick    # radii 100 and 200 only
 set -euo pipefail
@@ -31,6 +31,14 @@ for cpus in 0 "0-$(( $(nproc) - 1 ))"; do
     taskset -c "$cpus" build/cmd/vdbmesh -verbose -sphere voxel=0.006 -hex err=roi roi=sphere:0.7,0,0,0.6 -smooth 2>&1 |
         grep -E 'smooth: (inverted|[0-9.]+ s)' | sed "s/^/cpus $cpus: /"
 done
+echo
+# Issue 6's pipeline target: 1 M smoothed hexes in under 20 s (contour, refine, buffer layer,
+# smooth, measure), the wall time of the whole command.
+echo "== the whole pipeline to 1.1 M smoothed hexes (ROI sphere, voxel 0.002), all threads =="
+start=$(date +%s.%N)
+build/cmd/vdbmesh -verbose -sphere voxel=0.002 -hex err=roi roi=sphere:0.7,0,0,0.6 -smooth -quality convention=verdict 2>&1 |
+    grep -E 'smooth: (stage times|[0-9.]+ s)|^quality|^scaled_jacobian|peak'
+echo "wall: $(echo "$(date +%s.%N) - $start" | bc) s"
 echo
 echo "== Fig. 17 table =="
 build/tests/perf/fig17_table

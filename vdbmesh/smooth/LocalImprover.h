@@ -622,7 +622,9 @@ private:
         };
         LocalEval fixed;
         std::vector<Item> items;
-        Vec3 lo, hi; ///< where the vertex may go (withinReach)
+        Index vertex = 0;
+        bool boxReady = false; ///< lo, hi worked out (reachable: only once a trial passes)
+        Vec3 lo, hi;           ///< where the vertex may go (reachBox)
         /// In optimization passes (models with kPointKernel): the moving points of all items,
         /// which then score trials instead of the items' points (these stay at the start).
         MovingPoints moving;
@@ -657,7 +659,18 @@ private:
             if (scoreFixed) mModel.scorePartOf(*e, item.x.data(), corner, false, params, hood.fixed, item.fixedInverted);
             else item.fixedInverted = mModel.fixedPartInverted(item.x.data(), corner);
         }
-        reachBox(v, hood.lo, hood.hi);
+        hood.vertex = v;
+        hood.boxReady = false;
+    }
+
+    /// Whether the vertex of @a hood may go to @a y (reachBox, worked out once per visit).
+    bool reachable(Neighbourhood& hood, const Vec3& y) const
+    {
+        if (!hood.boxReady) {
+            reachBox(hood.vertex, hood.lo, hood.hi);
+            hood.boxReady = true;
+        }
+        return inBox(hood.lo, hood.hi, y);
     }
 
     /// The box of the other points of @a v's elements, grown by the vertex's local size when
@@ -793,10 +806,9 @@ private:
     bool evalBetter(Neighbourhood& hood, const Vec3& y, const ScoreParams& params, Mode mode, const LocalEval& old,
                     LocalEval& s) const
     {
-        if (!inBox(hood.lo, hood.hi, y)) return false;
         if (hood.kernel) {
             s = kernelEval(hood, y, nullptr);
-            return better(mode, s, old);
+            return better(mode, s, old) && reachable(hood, y);
         }
         hood.place(y);
         s = hood.fixed;
@@ -804,7 +816,7 @@ private:
             if (fails(mode, s, old, hood.items.size() - i)) return false;
             addMovingPart(hood.items[i], params, s);
         }
-        return better(mode, s, old);
+        return better(mode, s, old) && reachable(hood, y);
     }
 
     LocalEval evalAt(Index v, const Vec3& y, const ScoreParams& params) const
@@ -994,10 +1006,9 @@ private:
                 const double len = d.length();
                 if (!(len > 1e-12)) return;
                 const Vec3 y = constrain(v, x + d * (step * h / len));
-                if (!inBox(hood.lo, hood.hi, y)) return;
                 const LocalEval s = evalAt(hood, v, y, params);
                 if (s.inverted > state.inverted || s.maxCondition > ceiling) return;
-                if (s.minScaled > bestEval.minScaled) {
+                if (s.minScaled > bestEval.minScaled && reachable(hood, y)) {
                     best = y;
                     bestEval = s;
                 }
