@@ -196,10 +196,16 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
     // toward its original, and check again (with zero offsets the old hexes are the input's).
     std::vector<char> thinned(original.size(), 0);
     std::vector<char> bad(out.hexes.size(), 0);
+    std::vector<char> moved(original.size(), 0); // twins placed again since the last check
     for (int round = 0;; ++round) {
+        // After the first round only the hexes of twins that moved can have changed.
         tbb::parallel_for(tbb::blocked_range<size_t>(0, out.hexes.size()), [&](const tbb::blocked_range<size_t>& b) {
-            for (size_t e = b.begin(); e != b.end(); ++e)
-                bad[e] = hexMinScaled(out.hexes[e], out.points) <= options.minValidCorner;
+            for (size_t e = b.begin(); e != b.end(); ++e) {
+                const Hex& h = out.hexes[e];
+                if (round > 0 && std::none_of(h.begin(), h.end(), [&](Index v) { return v >= n && moved[v - n]; }))
+                    continue;
+                bad[e] = hexMinScaled(h, out.points) <= options.minValidCorner;
+            }
         });
         std::vector<char> shrink(original.size(), 0);
         size_t badCount = 0;
@@ -222,6 +228,7 @@ HexMesh insertBufferLayer(const HexMesh& mesh, const BufferLayerOptions& options
         // Halving does not help where the direction itself tilts a thin layer hex over (the
         // blend with the interior edges is skewed to a warped quad): those twins fall back to
         // the plain inward normal once, halfway through.
+        moved = shrink;
         for (size_t t = 0; t < original.size(); ++t)
             if (shrink[t]) {
                 offset[t] *= 0.5;

@@ -536,23 +536,39 @@ private:
         return away;
     }
 
+    /// mEdges from mIncident: per vertex, in parallel, the other ends of its elements' edges
+    /// at it (sorted, unique), counted in one pass and written at their offsets in a second.
     void buildEdgeNeighbours()
     {
-        // Neighbours by element edges: for both hex and quad, the model lists them.
         const size_t n = mPoints.size();
-        std::vector<std::vector<Index>> lists(n);
-        for (const auto& e : mModel.elements()) mModel.forEachEdge(e, [&](Index a, Index b) {
-            lists[a].push_back(b);
-            lists[b].push_back(a);
-        });
+        const auto& elements = mModel.elements();
+        auto neighbours = [&](size_t v, std::vector<Index>& out) {
+            out.clear();
+            for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
+                mModel.forEachEdge(elements[*e], [&](Index a, Index b) {
+                    if (a == v) out.push_back(b);
+                    else if (b == v) out.push_back(a);
+                });
+            std::sort(out.begin(), out.end());
+            out.erase(std::unique(out.begin(), out.end()), out.end());
+        };
         mEdges.offsets.assign(n + 1, 0);
-        for (size_t v = 0; v < n; ++v) {
-            std::sort(lists[v].begin(), lists[v].end());
-            lists[v].erase(std::unique(lists[v].begin(), lists[v].end()), lists[v].end());
-            mEdges.offsets[v + 1] = mEdges.offsets[v] + lists[v].size();
-        }
-        mEdges.items.reserve(mEdges.offsets.back());
-        for (auto& l : lists) mEdges.items.insert(mEdges.items.end(), l.begin(), l.end());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+            std::vector<Index> list;
+            for (size_t v = r.begin(); v != r.end(); ++v) {
+                neighbours(v, list);
+                mEdges.offsets[v + 1] = list.size();
+            }
+        });
+        for (size_t v = 0; v < n; ++v) mEdges.offsets[v + 1] += mEdges.offsets[v];
+        mEdges.items.resize(mEdges.offsets.back());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
+            std::vector<Index> list;
+            for (size_t v = r.begin(); v != r.end(); ++v) {
+                neighbours(v, list);
+                std::copy(list.begin(), list.end(), mEdges.items.begin() + std::ptrdiff_t(mEdges.offsets[v]));
+            }
+        });
     }
 
     /// A worst-first phase stops once a pass lowers its energy by less than this part of what the
