@@ -312,7 +312,6 @@ struct QuadModel {
     /// The corners' normal makes exact derivatives long: the engine takes differences.
     static constexpr bool kExactGradient = false;
     static constexpr bool kPointKernel = false;
-    static void setMovingPoints(const Vec3*, int, MovingPoints&, size_t) {}
     template <typename PointAt> Vec3 gradientPart(size_t, int, const PointAt&, const ScoreParams&) const
     {
         return Vec3(0.0);
