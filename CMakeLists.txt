@@ -64,6 +64,10 @@ vdbmesh_stage(smooth vdbmesh_contour vdbmesh_quality)
 # the same bits.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/vdbmesh/smooth/PointKernel.cpp PROPERTIES
   COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
+# No fused multiply-adds in the QEF's four-lane solve either: its lanes must give solve()'s bits.
+# (Its vector helpers are always inlined, so the AVX argument-passing note does not apply.)
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/vdbmesh/contour/QefBatch.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 
 if(VDBMESH_WITH_ITK)
   find_package(ITK QUIET COMPONENTS ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOGDCM ITKIORAW)

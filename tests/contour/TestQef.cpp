@@ -5,6 +5,9 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
+#include <iomanip>
 #include <random>
 #include <vector>
 
@@ -131,4 +134,48 @@ TEST(Qef, PlanesOfTheUnitCellMeetAtTheCorner)
     EXPECT_EQ(f.rank, 1);
     EXPECT_NEAR(n.dot(f.point), 0.5, 1e-12);
     EXPECT_NEAR((f.point - f.mass).cross(n).length(), 0.0, 1e-12);
+}
+
+TEST(Qef, BatchGivesTheBitsOfSolve)
+{
+    // Smooth patches, edges, corners, shallow pairs, weighted planes and empty QEFs, four at a
+    // time and in shorter batches: solveBatch must give solve()'s exact bits and rank.
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<double> weight(0.01, 100.0);
+    std::vector<Qef> qefs;
+    for (int trial = 0; trial < 3000; ++trial) {
+        const Vec3 a = unit(rng), b = a.cross(unit(rng)).unitSafe(), c = a.cross(b);
+        const double spread = 0.3 * double(trial % 37) / 37.0;
+        std::vector<Plane> p;
+        switch (trial % 5) {
+        case 0: p = planes(rng, {a}, trial % 3 == 0 ? 0.0 : spread, 3 + trial % 10); break;
+        case 1: p = planes(rng, {a, b}, spread * 0.2, 4 + trial % 8); break;
+        case 2: p = planes(rng, {a, b, c}, spread * 0.2, 6 + trial % 6); break;
+        case 3: p = planes(rng, {a, (a + b * (0.05 + 0.5 * double(trial % 29) / 29.0)).unitSafe()}, 0.0, 4); break;
+        default: break; // empty
+        }
+        Qef q;
+        for (const Plane& plane : p) q.add(plane.point, plane.normal * weight(rng), 1.0 / weight(rng));
+        qefs.push_back(q);
+    }
+    size_t smooth = 0, checked = 0;
+    for (size_t start = 0; start < qefs.size();) {
+        const int count = int(std::min<size_t>(1 + start % Qef::kBatch, qefs.size() - start));
+        const Qef* batch[Qef::kBatch];
+        QefSolution out[Qef::kBatch];
+        for (int k = 0; k < count; ++k) batch[k] = &qefs[start + size_t(k)];
+        Qef::solveBatch(batch, count, out);
+        for (int k = 0; k < count; ++k) {
+            const QefSolution one = batch[k]->solve();
+            const size_t i = start + size_t(k);
+            ASSERT_EQ(out[k].rank, one.rank) << "QEF " << i;
+            ASSERT_EQ(std::memcmp(out[k].point.asPointer(), one.point.asPointer(), 3 * sizeof(double)), 0) << "QEF " << i << " rank " << one.rank << " count " << count << " k " << k << std::setprecision(17) << " " << out[k].point << " vs " << one.point;
+            ASSERT_EQ(std::memcmp(out[k].mass.asPointer(), one.mass.asPointer(), 3 * sizeof(double)), 0) << "QEF " << i;
+            smooth += one.rank == 1;
+            ++checked;
+        }
+        start += size_t(count);
+    }
+    EXPECT_EQ(checked, qefs.size());
+    EXPECT_GT(smooth, qefs.size() / 5); // the vector path was taken
 }

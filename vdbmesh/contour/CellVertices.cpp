@@ -190,12 +190,31 @@ struct PlaceVertices {
     CellVertices* out;
     double tolerance; ///< projectionTolerance
 
+    /// A boundary cell whose QEF waits to be solved with others (Qef::solveBatch).
+    struct Pending {
+        Qef qef;
+        CornerSamples samples; ///< read when cached
+        Coord c;
+        size_t v;
+        int crossings[4]; ///< per surface crossed (the last counts the rest)
+    };
+
     void operator()(const tbb::blocked_range<size_t>& range) const
     {
         DomainSampler sampler(*domain);
         openvdb::FloatGrid::ConstAccessor gridAcc = domain->grid->getConstAccessor();
         LeafBlock<openvdb::FloatTree> grid;
         const int s = domain->stride;
+        Pending pending[Qef::kBatch];
+        int waiting = 0;
+        const auto solvePending = [&] {
+            const Qef* qefs[Qef::kBatch];
+            QefSolution solutions[Qef::kBatch];
+            for (int k = 0; k < waiting; ++k) qefs[k] = &pending[k].qef;
+            Qef::solveBatch(qefs, waiting, solutions);
+            for (int k = 0; k < waiting; ++k) placeBoundaryVertex(pending[k], solutions[k]);
+            waiting = 0;
+        };
         for (size_t n = range.begin(); n != range.end(); ++n) {
             auto& leaf = leaves->leaf(n);
             if (s == 1 && !leaf.isEmpty()) grid.read(gridAcc, leaf.origin());
@@ -210,10 +229,18 @@ struct PlaceVertices {
                 out->tag[v] = -1;
                 out->rank[v] = 0;
                 if (!out->projection.empty()) out->projection[v] = CellVertices::kProjectLater;
-                if (boundary) placeBoundaryVertex(sampler, grid, corners, c, v);
-                else out->positions[v] = cellCentre(c);
+                if (!boundary) {
+                    out->positions[v] = cellCentre(c);
+                    continue;
+                }
+                Pending& p = pending[waiting++];
+                p.c = c;
+                p.v = v;
+                gatherHermiteData(sampler, grid, corners, p);
+                if (waiting == Qef::kBatch) solvePending();
             }
         }
+        solvePending();
     }
 
     Vec3 cellCentre(const Coord& c) const
@@ -221,21 +248,32 @@ struct PlaceVertices {
         return domain->indexToWorld((c.asVec3d() + Vec3(0.5)) * double(domain->stride));
     }
 
-    /// @a corners: bit i set when corner i of cell @a c is a material point.
-    void placeBoundaryVertex(const DomainSampler& sampler, const LeafBlock<openvdb::FloatTree>& grid,
-                             unsigned corners, const Coord& c, size_t v) const
+    /// At stride 1 the cell's eight corner samples give every crossing and normal; where the
+    /// map is conformal, the QEF is set up and solved in the cell's own index space.
+    bool cached() const
+    {
+        return domain->stride == 1 && domain->terms.size() <= size_t(CornerSamples::kMaxTerms);
+    }
+    bool cellSpace() const { return cached() && domain->conformal; }
+    /// Where the QEF's sums are taken: around the cell centre in world space, around (0.5)^3
+    /// in cell space (well-conditioned sums).
+    Vec3 sumsCentre(const Coord& c) const { return cellSpace() ? Vec3(0.0) : cellCentre(c); }
+
+    /// The QEF of cell p.c, whose corner bit i is set when corner i is a material point.
+    void gatherHermiteData(const DomainSampler& sampler, const LeafBlock<openvdb::FloatTree>& grid,
+                           unsigned corners, Pending& p) const
     {
         const int s = domain->stride;
-        // At stride 1 the cell's eight corner samples give every crossing and normal; where the
-        // map is conformal, the QEF is set up and solved in the cell's own index space.
-        CornerSamples samples;
-        const bool cached = s == 1 && domain->terms.size() <= size_t(CornerSamples::kMaxTerms);
+        const Coord& c = p.c;
+        CornerSamples& samples = p.samples;
+        const bool cached = this->cached();
         if (cached) samples.read(sampler, grid, c);
-        const bool cellSpace = cached && domain->conformal;
-        // World-space sums are taken around the cell centre (cell-space ones around (0.5)^3).
-        const Vec3 centre = cellSpace ? Vec3(0.0) : cellCentre(c);
-        Qef qef;
-        int crossings[4] = {0, 0, 0, 0};
+        const bool cellSpace = this->cellSpace();
+        const Vec3 centre = sumsCentre(c);
+        Qef& qef = p.qef;
+        qef = Qef();
+        int* crossings = p.crossings;
+        std::fill(crossings, crossings + 4, 0);
         const CrossingEdges& edges = kCrossingEdges;
         for (int e = 0, count = edges.count[corners]; e < count; ++e) {
             const int from = edges.from[corners][e], to = edges.to[corners][e];
@@ -263,7 +301,18 @@ struct PlaceVertices {
                     squared > 1e-14 ? 1.0 / squared : 1.0);
             ++crossings[std::min(term, 3)];
         }
-        const QefSolution solution = qef.solve();
+    }
+
+    /// Vertex p.v at the QEF minimizer @a solution of its cell, kept inside the cell (else at
+    /// the mass point), with its projection onto the surface where the samples allow it.
+    void placeBoundaryVertex(const Pending& p, const QefSolution& solution) const
+    {
+        const int s = domain->stride;
+        const Coord& c = p.c;
+        const size_t v = p.v;
+        const bool cached = this->cached(), cellSpace = this->cellSpace();
+        const Vec3 centre = sumsCentre(c);
+        const int* crossings = p.crossings;
         // Keep the vertex inside its cell, else fall back to the mass point.
         Vec3 local = cellSpace ? solution.point + Vec3(0.5)
                                : domain->worldToIndex(solution.point + centre) / double(s) - c.asVec3d();
@@ -285,7 +334,7 @@ struct PlaceVertices {
             if (crossings[t] > crossings[best]) best = t;
         out->tag[v] = static_cast<signed char>(best);
         if (cached && !out->projection.empty() && domain->terms[size_t(best)].kind == Term::Kind::Grid)
-            projectCandidate(samples.g[best], c, local, v);
+            projectCandidate(p.samples.g[best], c, local, v);
     }
 
     /// settleOntoSurface's Newton steps (x <- x - grad g g / |grad g|^2 in world space, taken

@@ -8,8 +8,8 @@
 namespace vdbmesh {
 
 struct QefSolution {
-    Vec3 point;   ///< the minimizer nearest the mass point
-    Vec3 mass;    ///< the mean of the p_i
+    Vec3 point{0.0}; ///< the minimizer nearest the mass point (0 for no planes)
+    Vec3 mass{0.0};  ///< the mean of the p_i
     int rank = 0; ///< singular values kept: 1 smooth patch, 2 sharp edge, 3 corner
 };
 
@@ -35,6 +35,14 @@ public:
     int count() const { return mCount; }
     /// Solves with singular values below @a truncation times the largest set to zero.
     QefSolution solve(double truncation = 0.1) const;
+
+    /// Up to this many QEFs are solved together by solveBatch.
+    static constexpr int kBatch = 4;
+    /// solve() of @a count (at most kBatch) QEFs: the smooth-patch path of all of them at once
+    /// in SIMD lanes, each lane the same operations as solve() (the same bits), and solve() for
+    /// those that are not smooth patches. The smooth-patch solve is a chain of dependent
+    /// divisions; side by side, four chains take the time of one.
+    static void solveBatch(const Qef* const qefs[], int count, QefSolution out[], double truncation = 0.1);
 
 private:
     /// The minimizer offset (from the mass point, right-hand side @a r) when the system is of
