@@ -182,6 +182,37 @@ struct CrossingEdges {
 
 const CrossingEdges kCrossingEdges;
 
+/// The plane through @a point with normal @a normal, or, where the gradient vanishes, with the
+/// normal @a fallback() (the edge direction); unit normals by the weight 1 / |n|^2 (no square
+/// root), left unweighted when |n| <= 1e-7 as normalize() does.
+template <typename Fallback>
+[[gnu::always_inline]] inline void addPlane(Qef& qef, const Vec3& point, Vec3 normal, const Fallback& fallback)
+{
+    double squared = normal.lengthSqr();
+    if (!(squared > 1e-24)) {
+        normal = fallback();
+        squared = normal.lengthSqr();
+    }
+    qef.add(point, normal, squared > 1e-14 ? 1.0 / squared : 1.0);
+}
+
+/// The planes of a cell's crossings of one grid surface, corner values @a g, in the cell's own
+/// index space around (0.5)^3: CornerSamples::crossing's planes for that case (the same bits),
+/// without its per-crossing choice of surface and space, the common case kept branch-light.
+[[gnu::always_inline]] inline void addCellSpacePlanes(const double g[8], unsigned corners, Qef& qef)
+{
+    const CrossingEdges& edges = kCrossingEdges;
+    for (int e = 0, count = edges.count[corners]; e < count; ++e) {
+        const int from = edges.from[corners][e], to = edges.to[corners][e];
+        const double a = g[from], b = g[to];
+        const double t = !(a < 0.0) ? 0.5 : !(b < 0.0) ? a / (a - b) : 1.0;
+        const Vec3& pa = kCornerPoints[from];
+        const Vec3 direction = kCornerPoints[to] - pa;
+        const Vec3 local = pa + direction * t;
+        addPlane(qef, local - Vec3(0.5), edgeGradient(g, from & to, from ^ to, local), [&] { return direction; });
+    }
+}
+
 /// Numbers the kept cells (leaf order) and places their vertices.
 struct PlaceVertices {
     const Domain* domain;
@@ -275,6 +306,11 @@ struct PlaceVertices {
         int* crossings = p.crossings;
         std::fill(crossings, crossings + 4, 0);
         const CrossingEdges& edges = kCrossingEdges;
+        if (cellSpace && samples.terms == 1 && domain->terms[0].kind == Term::Kind::Grid) {
+            addCellSpacePlanes(samples.g[0], corners, qef);
+            crossings[0] = edges.count[corners];
+            return;
+        }
         for (int e = 0, count = edges.count[corners]; e < count; ++e) {
             const int from = edges.from[corners][e], to = edges.to[corners][e];
             Vec3 crossing, normal;
@@ -287,18 +323,14 @@ struct PlaceVertices {
                 crossing = edgeCrossing(sampler, term, a, b, s);
                 normal = sampler.worldGradientNear(term, crossing);
             }
-            // Where the gradient vanishes, the edge direction; unit normals by the weight
-            // 1 / |n|^2 (no square root), left unweighted when |n| <= 1e-7 as normalize() does.
-            double squared = normal.lengthSqr();
-            if (!(squared > 1e-24)) {
-                normal = cellSpace ? kCornerPoints[to] - kCornerPoints[from]
-                                   : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
-                                         domain->indexToWorld(fine(corner(c, from), s).asVec3d());
-                squared = normal.lengthSqr();
-            }
-            // Solved around the cell centre for well-conditioned sums.
-            qef.add(cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal,
-                    squared > 1e-14 ? 1.0 / squared : 1.0);
+            // Where the gradient vanishes, the edge direction.
+            const auto direction = [&] {
+                return cellSpace ? kCornerPoints[to] - kCornerPoints[from]
+                                 : domain->indexToWorld(fine(corner(c, to), s).asVec3d()) -
+                                       domain->indexToWorld(fine(corner(c, from), s).asVec3d());
+            };
+            addPlane(qef, cellSpace ? crossing - Vec3(0.5) : domain->indexToWorld(crossing) - centre, normal,
+                     direction);
             ++crossings[std::min(term, 3)];
         }
     }
