@@ -9,6 +9,7 @@
 
 #include <openvdb/io/File.h>
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/Count.h>
 #include <openvdb/tools/LevelSetSphere.h>
 
 #include <gtest/gtest.h>
@@ -176,4 +177,23 @@ TEST(ReadVdb, DoubleGridIsConvertedAndEmptyGridRejected)
     o.grid = "labels";
     const std::string labels = inputErrorOf([&] { readVolume(file, o); });
     EXPECT_NE(labels.find("int32"), std::string::npos) << labels;
+}
+
+TEST(ReadVdb, IsoRangeCountsActiveTilesAsMinMaxDoes)
+{
+    // Leaves all below the isovalue; the only values above it are tiles: an active one makes
+    // the isovalue lie inside the data's range (tools::minMax counts active values), an
+    // inactive one does not.
+    openvdb::initialize();
+    for (const bool activeTile : {true, false}) {
+        auto grid = openvdb::FloatGrid::create(-3.0f);
+        grid->tree().setValue(openvdb::Coord(1, 2, 3), -1.0f);
+        grid->tree().fill(openvdb::CoordBBox(openvdb::Coord(128), openvdb::Coord(128 + 7)), 4.0f, activeTile);
+        const vdbmesh::Volume volume{grid, 0.0, vdbmesh::Inside::Below, "tiles.vdb"};
+        const auto range = openvdb::tools::minMax(grid->tree());
+        const bool inRange = 0.0 > range.min() && 0.0 < range.max();
+        EXPECT_EQ(inRange, activeTile);
+        if (inRange) EXPECT_NO_THROW(vdbmesh::checkIsoInRange(volume, 0.0));
+        else EXPECT_THROW(vdbmesh::checkIsoInRange(volume, 0.0), vdbmesh::InputError);
+    }
 }

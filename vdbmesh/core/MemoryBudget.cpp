@@ -4,6 +4,7 @@
 #include "vdbmesh/core/MemoryBudget.h"
 
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/TreeTiles.h"
 
 #include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_reduce.h>
@@ -118,47 +119,33 @@ std::uint64_t estimateQuadMeshBytes(std::uint64_t quads)
     return quads * 192;
 }
 
-namespace {
-
-/// Sums the voxel counts of the values on the material side, over all leaf nodes.
-struct CountLeafMaterial {
-    float iso;
-    bool above;
-    std::uint64_t count = 0;
-
-    CountLeafMaterial(float i, bool a) : iso(i), above(a) {}
-    CountLeafMaterial(const CountLeafMaterial& other, tbb::split)
-        : iso(other.iso), above(other.above) {}
-
-    template<typename RangeT>
-    void operator()(const RangeT& range)
-    {
-        for (auto leafIt = range.begin(); leafIt; ++leafIt)
-            for (auto it = leafIt->cbeginValueAll(); it; ++it) {
-                const float v = *it;
-                if (above ? v > iso : v < iso) ++count;
-            }
-    }
-    void join(const CountLeafMaterial& other) { count += other.count; }
-};
-
-} // namespace
-
 std::uint64_t countMaterialVoxels(const openvdb::FloatGrid& grid, double iso, bool insideAbove)
 {
     const float f = float(iso);
-    std::uint64_t count = 0;
-    // Tiles above the leaf level: each stands for a whole block of voxels.
-    auto tiles = grid.tree().cbeginValueAll();
-    tiles.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);
-    for (; tiles; ++tiles) {
-        const float v = *tiles;
-        if (insideAbove ? v > f : v < f) count += tiles.getVoxelCount();
-    }
+    const auto material = [f, insideAbove](float v) { return insideAbove ? v > f : v < f; };
+    // Tiles stand for whole blocks of voxels.
+    std::uint64_t count = sumOverTiles(grid.tree(), [&](float v, std::uint64_t voxels, bool) {
+        return material(v) ? voxels : 0;
+    });
     openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(grid.tree());
-    CountLeafMaterial body(f, insideAbove);
-    tbb::parallel_reduce(leaves.leafRange(), body);
-    return count + body.count;
+    count += tbb::parallel_reduce(
+        tbb::blocked_range<size_t>(0, leaves.leafCount()), std::uint64_t(0),
+        [&](const tbb::blocked_range<size_t>& r, std::uint64_t c) {
+            constexpr openvdb::Index kSize = openvdb::FloatTree::LeafNodeType::SIZE;
+            for (size_t n = r.begin(); n != r.end(); ++n) {
+                const float* values = leaves.leaf(n).buffer().data();
+                // One loop per side, each a plain compare-and-add the compiler vectorizes.
+                unsigned inLeaf = 0;
+                if (insideAbove)
+                    for (openvdb::Index i = 0; i < kSize; ++i) inLeaf += values[i] > f;
+                else
+                    for (openvdb::Index i = 0; i < kSize; ++i) inLeaf += values[i] < f;
+                c += inLeaf;
+            }
+            return c;
+        },
+        [](std::uint64_t a, std::uint64_t b) { return a + b; });
+    return count;
 }
 
 void MemoryBudget::require(std::uint64_t needed, const std::string& file,

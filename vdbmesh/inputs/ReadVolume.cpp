@@ -4,6 +4,7 @@
 #include "vdbmesh/inputs/ReadVolume.h"
 
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/TreeTiles.h"
 #include "vdbmesh/inputs/Readers.h"
 
 #include <openvdb/math/Maps.h>
@@ -11,9 +12,11 @@
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Prune.h>
 #include <tbb/blocked_range.h>
+#include <openvdb/tree/LeafManager.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -112,11 +115,45 @@ Volume readVolume(const std::string& path, const ReadOptions& options)
     return volume;
 }
 
+namespace {
+
+/// True when @a tree holds an active value below @a iso and one above it, so that the range
+/// of its active values, which tools::minMax would work out over the whole tree, has @a iso
+/// strictly inside. Leaves first, in parallel, each task stopping once both are seen (a level
+/// set's first leaf holds both signs), then the tiles if still needed.
+bool activeValuesStraddle(const openvdb::FloatTree& tree, double iso)
+{
+    constexpr unsigned kBelow = 1, kAbove = 2;
+    std::atomic<unsigned> seen{0};
+    const auto side = [iso](float v) { return double(v) < iso ? kBelow : double(v) > iso ? kAbove : 0u; };
+    openvdb::tree::LeafManager<const openvdb::FloatTree> leaves(tree);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.leafCount()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t n = r.begin(); n != r.end() && seen.load(std::memory_order_relaxed) != (kBelow | kAbove); ++n) {
+            unsigned found = 0;
+            for (auto it = leaves.leaf(n).cbeginValueOn(); it && found != (kBelow | kAbove); ++it) found |= side(*it);
+            if (found) seen.fetch_or(found, std::memory_order_relaxed);
+        }
+    });
+    if (seen.load() == (kBelow | kAbove)) return true;
+    for (const unsigned s : {kBelow, kAbove}) {
+        if (seen.load() & s) continue;
+        const auto count = sumOverTiles(tree, [&](float v, std::uint64_t, bool active) {
+            return std::uint64_t(active && side(v) == s);
+        });
+        if (count == 0) return false;
+    }
+    return true;
+}
+
+} // namespace
+
 void checkIsoInRange(const Volume& volume, double iso, const std::string& option)
 {
     if (!std::isfinite(iso))
         throw InputError(volume.source, option + std::to_string(iso) + " is not a finite number");
-    if (!volume.grid || volume.grid->activeVoxelCount() == 0) return;
+    if (!volume.grid || activeValuesStraddle(volume.grid->tree(), iso)) return;
+    if (volume.grid->activeVoxelCount() == 0) return; // nothing to check against
+    // The message names the range: the whole tree's extremes, worked out only on this path.
     const auto range = openvdb::tools::minMax(volume.grid->tree());
     const double lo = range.min(), hi = range.max();
     // The surface lies where values cross iso; at or beyond the extremes there is none.
