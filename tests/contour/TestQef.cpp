@@ -177,5 +177,11 @@ TEST(Qef, BatchGivesTheBitsOfSolve)
         start += size_t(count);
     }
     EXPECT_EQ(checked, qefs.size());
+    // An empty batch reads nothing (its pointers may be anything) and writes nothing.
+    const Qef* none[Qef::kBatch] = {nullptr, nullptr, nullptr, nullptr};
+    QefSolution untouched[Qef::kBatch];
+    untouched[0].rank = 7;
+    Qef::solveBatch(none, 0, untouched);
+    EXPECT_EQ(untouched[0].rank, 7);
     EXPECT_GT(smooth, qefs.size() / 5); // the vector path was taken
 }

@@ -26,6 +26,7 @@ static_assert(Qef::kBatch == 4, "one lane per QEF");
 [[gnu::target_clones("avx2", "default")]] void Qef::solveBatch(const Qef* const qefs[], int count,
                                                                 QefSolution out[], double truncation)
 {
+    if (count <= 0) return; // no QEF to read, not even the one unused lanes repeat
     // Unused lanes repeat the first QEF; their results are not read.
     Lanes a[6], atb[3], sum[3], n;
     Mask used;
