@@ -9,10 +9,15 @@
 
 #include <tbb/parallel_for.h>
 
+#ifdef __SSE2__
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -37,19 +42,46 @@ CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
                            floorDiv(fine.max().z(), stride)));
 }
 
-/// Material mask of a fine leaf's values @a data for grid terms only.
+/// The float that decides, for every float v, double(v) < iso (@a below: v < bound) or
+/// double(v) > iso (v > bound): iso rounded up, or down, to a float. With it the leaf test
+/// compares floats, four at a time, and gives the double test's answers exactly.
+float floatBound(double iso, bool below)
+{
+    float bound = float(iso);
+    if (below && double(bound) < iso) bound = std::nextafter(bound, std::numeric_limits<float>::infinity());
+    if (!below && double(bound) > iso) bound = std::nextafter(bound, -std::numeric_limits<float>::infinity());
+    return bound;
+}
+
+/// Bit b set when v[b] is below (@a Below) or above @a bound, for b < 64.
+template <bool Below> uint64_t sideBits(const float* v, float bound)
+{
+    uint64_t bits = 0;
+#ifdef __SSE2__
+    const __m128 b = _mm_set1_ps(bound);
+    for (int q = 0; q < 16; ++q) {
+        const __m128 x = _mm_loadu_ps(v + 4 * q);
+        bits |= uint64_t(_mm_movemask_ps(Below ? _mm_cmplt_ps(x, b) : _mm_cmpgt_ps(x, b))) << (4 * q);
+    }
+#else
+    for (int i = 0; i < 64; ++i) bits |= uint64_t(Below ? v[i] < bound : v[i] > bound) << i;
+#endif
+    return bits;
+}
+
+/// Material mask of a fine leaf's values @a data for grid terms only: sign (F - iso) < 0 for
+/// every term, i.e. F below iso (sign 1) or above it (sign -1).
 openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* data)
 {
     openvdb::util::NodeMask<3> material;
     material.setOn();
-    for (const Term& t : domain.terms)
-        for (openvdb::Index w = 0; w < 8; ++w) {
-            // 64 points at a time, branch-free (the compiler vectorizes it).
-            const float* v = data + 64 * w;
-            uint64_t inside = 0;
-            for (int b = 0; b < 64; ++b) inside |= uint64_t(t.sign * (double(v[b]) - t.iso) < 0.0) << b;
-            material.getWord<uint64_t>(w) &= inside;
-        }
+    for (const Term& t : domain.terms) {
+        const bool below = t.sign > 0.0;
+        const float bound = floatBound(t.iso, below);
+        for (openvdb::Index w = 0; w < 8; ++w)
+            material.getWord<uint64_t>(w) &= below ? sideBits<true>(data + 64 * w, bound)
+                                                   : sideBits<false>(data + 64 * w, bound);
+    }
     return material;
 }
 
@@ -84,7 +116,12 @@ void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::Ma
     if (s == 1 && gridOnly) return classifyFineLeaves(domain, tree, points);
     {
         openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
+        constexpr int kLeafDim = int(FloatTree::LeafNodeType::DIM);
         for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+            // A stride of a leaf or more (a power of 2): a leaf holds a coarse point only where
+            // its origin is one, which a bit test tells without the box's divisions.
+            const Coord& o = leaf->origin();
+            if (s >= kLeafDim && ((o.x() | o.y() | o.z()) & (s - 1))) continue;
             const CoordBBox box = coarseBoxOf(leaf->getNodeBoundingBox(), s);
             if (box.empty()) continue;
             const int d = openvdb::MaskTree::LeafNodeType::DIM;
@@ -307,7 +344,12 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
                 // At stride 1 the coarse box is the tile itself: the mask gets the same tile
                 // (what fill() makes of it), without fill's descent from the root.
                 if (s == 1) acc.addTile(level, tile.min(), true, true);
-                else {
+                else if (tile.dim().x() <= s) {
+                    // A tile no wider than the stride (both powers of 2) holds a coarse point
+                    // only at its origin, when that is one: a bit test, no divisions.
+                    const Coord& o = tile.min();
+                    if (!((o.x() | o.y() | o.z()) & (s - 1))) acc.setValueOn(Coord(o.x() / s, o.y() / s, o.z() / s), true);
+                } else {
                     const CoordBBox box = coarseBoxOf(tile, s);
                     // A tile smaller than the stride holds one coarse point or none: set it
                     // through the accessor, without fill's descent from the root.
