@@ -86,22 +86,39 @@ openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* dat
 }
 
 /// classifyLeafPoints at stride 1 with grid terms only: each grid leaf is the point leaf at
-/// the same origin, made and classified in parallel and only linked into the tree serially.
+/// the same origin. The point leaves are made, classified and gathered under their parent
+/// nodes in parallel, one grid node (128^3 voxels) per task, so that the nodes' tables are
+/// zero-filled in parallel too; only the parents are linked into the tree serially.
 void classifyFineLeaves(const Domain& domain, const FloatTree& tree, openvdb::MaskTree& points)
 {
     using MaskLeaf = openvdb::MaskTree::LeafNodeType;
-    std::vector<const FloatTree::LeafNodeType*> fine;
-    fine.reserve(tree.leafCount());
-    for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) fine.push_back(&*leaf);
-    std::vector<std::unique_ptr<MaskLeaf>> made(fine.size());
+    using MaskUpper = openvdb::MaskTree::RootNodeType::ChildNodeType;
+    using MaskLower = MaskUpper::ChildNodeType;
+    using FineLower = FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
+    std::vector<const FineLower*> fine;
+    tree.getNodes(fine);
+    std::vector<std::unique_ptr<MaskLower>> made(fine.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, fine.size()), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t n = r.begin(); n != r.end(); ++n) {
-            made[n] = std::make_unique<MaskLeaf>(fine[n]->origin());
-            made[n]->setValueMask(materialOfLeaf(domain, fine[n]->buffer().data()));
+            if (fine[n]->getChildMask().isOff()) continue; // tiles only: the tile pass's
+            made[n] = std::make_unique<MaskLower>(fine[n]->origin(), false, false);
+            for (auto leaf = fine[n]->cbeginChildOn(); leaf; ++leaf) {
+                auto points = std::make_unique<MaskLeaf>(leaf->origin());
+                points->setValueMask(materialOfLeaf(domain, leaf->buffer().data()));
+                made[n]->addLeaf(points.release());
+            }
         }
     });
-    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
-    for (auto& leaf : made) acc.addLeaf(leaf.release());
+    auto& root = points.root();
+    for (auto& lower : made) {
+        if (!lower) continue;
+        MaskUpper* upper = root.probeNode<MaskUpper>(lower->origin());
+        if (!upper) {
+            upper = new MaskUpper(lower->origin(), false, false);
+            root.addChild(upper);
+        }
+        upper->addChild(lower.release());
+    }
 }
 
 /// The coarse points of every leaf of @a tree, classified in place: the mask leaves that cover
