@@ -239,7 +239,6 @@ struct PlaceVertices {
         Pending pending[Qef::kBatch];
         int waiting = 0;
         const auto solvePending = [&] {
-            if (waiting == 0) return;
             const Qef* qefs[Qef::kBatch];
             QefSolution solutions[Qef::kBatch];
             for (int k = 0; k < waiting; ++k) qefs[k] = &pending[k].qef;

@@ -42,6 +42,11 @@ CoordBBox coarseBoxOf(const CoordBBox& fine, int stride)
                            floorDiv(fine.max().z(), stride)));
 }
 
+/// True when fine point @a o is a point of the coarse grid of stride @a s (a power of 2): an
+/// aligned block of voxels at most @a s wide (a leaf, a tile) holds a coarse point only at its
+/// origin, and only when this bit test passes there; no divisions.
+bool onCoarseGrid(const Coord& o, int s) { return ((o.x() | o.y() | o.z()) & (s - 1)) == 0; }
+
 /// The float that decides, for every float v, double(v) < iso (@a below: v < bound) or
 /// double(v) > iso (v > bound): iso rounded up, or down, to a float. With it the leaf test
 /// compares floats, four at a time, and gives the double test's answers exactly.
@@ -135,10 +140,8 @@ void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::Ma
         openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
         constexpr int kLeafDim = int(FloatTree::LeafNodeType::DIM);
         for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-            // A stride of a leaf or more (a power of 2): a leaf holds a coarse point only where
-            // its origin is one, which a bit test tells without the box's divisions.
-            const Coord& o = leaf->origin();
-            if (s >= kLeafDim && ((o.x() | o.y() | o.z()) & (s - 1))) continue;
+            // A stride of a leaf or more: a leaf holds a coarse point only at its origin.
+            if (s >= kLeafDim && !onCoarseGrid(leaf->origin(), s)) continue;
             const CoordBBox box = coarseBoxOf(leaf->getNodeBoundingBox(), s);
             if (box.empty()) continue;
             const int d = openvdb::MaskTree::LeafNodeType::DIM;
@@ -362,17 +365,13 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
                 // (what fill() makes of it), without fill's descent from the root.
                 if (s == 1) acc.addTile(level, tile.min(), true, true);
                 else if (tile.dim().x() <= s) {
-                    // A tile no wider than the stride (both powers of 2) holds a coarse point
-                    // only at its origin, when that is one: a bit test, no divisions.
-                    const Coord& o = tile.min();
-                    if (!((o.x() | o.y() | o.z()) & (s - 1))) acc.setValueOn(Coord(o.x() / s, o.y() / s, o.z() / s), true);
-                } else {
-                    const CoordBBox box = coarseBoxOf(tile, s);
-                    // A tile smaller than the stride holds one coarse point or none: set it
+                    // A tile no wider than the stride holds one coarse point or none: set it
                     // through the accessor, without fill's descent from the root.
-                    if (box.empty()) return;
-                    if (box.min() == box.max()) acc.setValueOn(box.min(), true);
-                    else points->fill(box, true, true);
+                    const Coord& o = tile.min();
+                    if (onCoarseGrid(o, s)) acc.setValueOn(Coord(o.x() / s, o.y() / s, o.z() / s), true);
+                } else {
+                    // Wider (both powers of 2): a block of at least 2^3 coarse points.
+                    points->fill(coarseBoxOf(tile, s), true, true);
                 }
             });
         }

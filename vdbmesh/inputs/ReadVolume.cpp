@@ -11,8 +11,8 @@
 #include <openvdb/math/Transform.h>
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Prune.h>
-#include <tbb/blocked_range.h>
 #include <openvdb/tree/LeafManager.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
