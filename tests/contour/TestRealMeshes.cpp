@@ -1,10 +1,12 @@
 // Dual contouring of real surfaces turned into level sets: the genus-1 kitten of the reference
 // set and a CAD part from Debian's gmsh-doc (STEP, surfaced with `gmsh -2`). The quad and hex
-// boundaries must be closed oriented 2-manifolds with the input's Euler characteristic.
+// boundaries must be closed oriented 2-manifolds with the input's Euler characteristic. And a
+// real MRI scan (volpack's brainsmall.den), whose noisy surface is where quads fold.
 #include "support/DebianData.h"
 #include "support/MeshChecks.h"
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/inputs/ReadVolume.h"
+#include "vdbmesh/quality/Quality.h"
 
 #include <gtest/gtest.h>
 
@@ -120,4 +122,26 @@ TEST(RealMeshes, CadPartFromGmshDoc)
     std::string log;
     ASSERT_EQ(test::runCommand("gmsh -2 '" + step + "' -format stl -o '" + stl + "'", &log), 0) << log;
     meshAndCheck(stl, 96);
+}
+
+TEST(RealMeshes, MriScanQuadsHaveNoInvertedCorner)
+{
+    // `-read brainsmall.den dims=128,128,84 offset=62 type=uint8 iso=60 -quad`, no smoothing:
+    // a quad positive against its dual edge's grid direction can still fold in its own plane,
+    // and quality (Verdict) signs corners by the quad's own normal. Both must be positive.
+    ReadOptions read;
+    read.dims = std::array<int, 3>{128, 128, 84};
+    read.offset = 62;
+    read.type = "uint8";
+    read.iso = 60;
+    const Volume volume = readVolume(
+        test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den"), read);
+    const QuadMesh surface = contourQuads(volume, ContourOptions{});
+    ASSERT_GT(surface.quads.size(), 100000u);
+    const test::SurfaceCheck c = test::checkSurface(surface.quads);
+    EXPECT_TRUE(c.manifold) << c.problem;
+    for (Convention convention : {Convention::WorstCorner, Convention::Verdict}) {
+        const QualityReport q = measureQuality(surface, convention);
+        EXPECT_EQ(q.inverted, 0u) << "worst quad " << q.worstElement << " at " << q.worstCentre;
+    }
 }

@@ -34,7 +34,8 @@ struct QuadValidity {
     const BoundaryQuads* quads;
     template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
     {
-        return quadCornersAbove(quads->quads[e], quads->outward(e), at, kMinValidCorner);
+        // Also against its own normal: the one quality measures (and solvers) sign its corners by.
+        return quadCornersAbove(quads->quads[e], quads->outward(e), at, kMinValidCorner, true);
     }
     template <typename Visit> void vertices(size_t e, Visit&& visit) const
     {

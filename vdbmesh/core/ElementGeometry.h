@@ -114,8 +114,12 @@ inline bool quadCornerFails(double q, double aa, double bb, double threshold)
 /// quadMinScaledCornerArea(quad, normal, pointAt) > threshold, for a positive @a threshold,
 /// with the same outcome in every case but mostly without square roots or divisions: the
 /// validity test of the contouring stage, run on every boundary quad several times.
+/// With @a ownNormalToo, the corners must also pass against the quad's own unit normal (the
+/// normalized cross product of its diagonals, the normal Verdict signs quad corners by): a quad
+/// can be positive against a given direction and still fold in its own plane.
 template <typename PointAt>
-bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, double threshold)
+bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, double threshold,
+                      bool ownNormalToo = false)
 {
     const Vec3 p[4] = {pointAt(quad[0]), pointAt(quad[1]), pointAt(quad[2]), pointAt(quad[3])};
     // Corner c's vectors are edge c and minus edge c - 1. Rounding is symmetric, so x - y is
@@ -124,7 +128,7 @@ bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, d
     // edges are kept by coordinate and the four corners worked out before any test (Vec3's
     // own cross and dot, spelled out in their order of operations), which the compiler keeps
     // in registers and pairs: this test runs on every boundary quad at least once.
-    double ex[4], ey[4], ez[4], squared[4], q[4];
+    double ex[4], ey[4], ez[4], squared[4], cx[4], cy[4], cz[4];
     for (int c = 0; c < 4; ++c) {
         const Vec3& a = p[c];
         const Vec3& b = p[(c + 1) % 4];
@@ -135,14 +139,24 @@ bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, d
     }
     for (int c = 0; c < 4; ++c) {
         const int before = (c + 3) % 4;
-        const double cx = ey[before] * ez[c] - ez[before] * ey[c];
-        const double cy = ez[before] * ex[c] - ex[before] * ez[c];
-        const double cz = ex[before] * ey[c] - ey[before] * ex[c];
-        q[c] = cx * normal.x() + cy * normal.y() + cz * normal.z();
+        cx[c] = ey[before] * ez[c] - ez[before] * ey[c];
+        cy[c] = ez[before] * ex[c] - ex[before] * ez[c];
+        cz[c] = ex[before] * ey[c] - ey[before] * ex[c];
     }
-    for (int c = 0; c < 4; ++c)
-        if (detail::quadCornerFails(q[c], squared[c], squared[(c + 3) % 4], threshold)) return false;
-    return true;
+    const auto passes = [&](const Vec3& n) {
+        for (int c = 0; c < 4; ++c) {
+            const double q = cx[c] * n.x() + cy[c] * n.y() + cz[c] * n.z();
+            if (detail::quadCornerFails(q, squared[c], squared[(c + 3) % 4], threshold)) return false;
+        }
+        return true;
+    };
+    if (!passes(normal)) return false;
+    if (!ownNormalToo) return true;
+    const Vec3 own = (p[2] - p[0]).cross(p[3] - p[1]);
+    const double length = own.length();
+    // Corners positive against the given normal make the diagonals' cross product point its
+    // way (their sum is twice it), so a zero length here means a degenerate quad.
+    return length > 0 && passes(own / length);
 }
 
 } // namespace vdbmesh
