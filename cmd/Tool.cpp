@@ -351,6 +351,12 @@ void Tool::reportAdapt(const AdaptReport& r)
     for (size_t k = 0; k < r.flagged.size(); ++k) line << (k ? ", " : " (flagged ") << r.flagged[k];
     if (!r.flagged.empty()) line << " vertices)";
     mNotes.push_back(line.str());
+    // Always said: an element left invalid is a defect of the output, one repaired a change.
+    if (r.invalidAtTemplate > 0)
+        mNotes.push_back("refinement: " + std::to_string(r.invalidAtTemplate) +
+                         " sub-element(s) of poor parents were invalid where the templates put them; " +
+                         std::to_string(r.invalidAtTemplate - r.invalidLeft) + " repaired by moving their vertices" +
+                         (r.invalidLeft ? ", " + std::to_string(r.invalidLeft) + " left (run -smooth)" : ""));
     if (mVerbose && !r.times.stages.empty()) {
         std::ostringstream total;
         total << std::fixed << std::setprecision(3) << r.times.total();

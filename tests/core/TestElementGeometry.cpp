@@ -35,3 +35,27 @@ TEST(ElementGeometry, QuadCornersAboveDecidesAsTheScaledCornerArea)
     EXPECT_GT(foldedInOwnPlane, 100u);
     EXPECT_GT(positiveBoth, 1000u);
 }
+
+TEST(ElementGeometry, HexCornersAndCentreAboveDecidesAsTheScaledJacobians)
+{
+    std::mt19937 random(11);
+    std::uniform_real_distribution<double> jitter(-0.45, 0.45);
+    const Hex hex{0, 1, 2, 3, 4, 5, 6, 7};
+    const std::array<Vec3, 8> cube{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0),
+                                   Vec3(0, 0, 1), Vec3(1, 0, 1), Vec3(1, 1, 1), Vec3(0, 1, 1)};
+    size_t above = 0, below = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        std::array<Vec3, 8> x = cube;
+        for (Vec3& p : x) p += Vec3(jitter(random), jitter(random), jitter(random));
+        if (trial % 100 == 0) x[6] = x[0]; // folded: a corner on the opposite one
+        const auto at = [&](Index i) { return x[i]; };
+        for (double threshold : {1e-3, 0.3}) {
+            const bool exact = hexMinScaledCornerJacobian(hex, at) > threshold &&
+                               hexCenterScaledJacobian(hex, at) > threshold;
+            EXPECT_EQ(hexCornersAndCentreAbove(hex, at, threshold), exact) << "trial " << trial;
+            (exact ? above : below) += 1;
+        }
+    }
+    EXPECT_GT(above, 1000u);
+    EXPECT_GT(below, 1000u);
+}

@@ -20,9 +20,7 @@ struct HexValidity {
     const std::vector<Hex>* hexes;
     template <typename PointAt> bool operator()(size_t e, PointAt&& at) const
     {
-        const Hex& h = (*hexes)[e];
-        return hexMinScaledCornerJacobian(h, at) > kMinValidCorner &&
-               hexCenterScaledJacobian(h, at) > kMinValidCorner;
+        return hexCornersAndCentreAbove((*hexes)[e], at, kMinValidCorner);
     }
     template <typename Visit> void vertices(size_t e, Visit&& visit) const
     {

@@ -23,6 +23,43 @@ constexpr std::array<std::array<int, 2>, 12> kHexEdges{{
 
 inline double tripleProduct(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); }
 
+namespace detail {
+
+/// scaledJacobianFails(...) from the value itself; rare, so kept out of line (the test below
+/// inlines into its loops).
+template <int n>
+[[gnu::noinline]] bool scaledJacobianFailsExactly(double det, const double (&squared)[n], double threshold)
+{
+    double lengths = 1.0;
+    for (int k = 0; k < n; ++k) lengths *= std::sqrt(squared[k]);
+    const double value = lengths > 0 ? det / lengths : -1.0;
+    return value <= threshold;
+}
+
+/// Whether a scaled Jacobian det / (|e_1| ... |e_n|), with edge vectors of squared lengths
+/// @a squared[0..n), in that order (the lengths multiplied left to right, as the metrics above
+/// do), is <= @a threshold; a NaN value fails nothing, as std::min skips it there.
+template <int n>
+inline bool scaledJacobianFails(double det, const double (&squared)[n], double threshold)
+{
+    // det <= 0: the value is det / lengths <= 0 or -1, under a positive threshold.
+    if (det <= 0) return true;
+    // Compared squared, without the square roots and the division: the value is det / lengths
+    // within a few rounding errors, so outside a 1e-9 relative band around the threshold the
+    // squared comparison decides as the exact value would (normal-range magnitudes only).
+    double p = squared[0];
+    for (int k = 1; k < n; ++k) p *= squared[k];
+    const double dd = det * det;
+    if ((p > 1e-200) & (p < 1e200) & (dd > 1e-200) & (dd < 1e200)) {
+        const double bound = p * (threshold * threshold);
+        if (dd > bound * (1 + 1e-9)) return false;
+        if (dd < bound * (1 - 1e-9)) return true;
+    }
+    return scaledJacobianFailsExactly(det, squared, threshold);
+}
+
+} // namespace detail
+
 /// The centre principal axes of a hex (Verdict's "efg" vectors), each 4x the mean edge vector
 /// in its direction, from its eight points @a x (anything indexable by corner).
 template <typename Points>
@@ -71,6 +108,38 @@ double hexCenterScaledJacobian(const Hex& h, PointAt&& p)
     return lengths > 0 ? tripleProduct(axes[0], axes[1], axes[2]) / lengths : -1.0;
 }
 
+/// hexMinScaledCornerJacobian(hex) > threshold && hexCenterScaledJacobian(hex) > threshold,
+/// for a positive @a threshold, with the same outcome but mostly without square roots or
+/// divisions: the validity test of hex contouring and refinement, run on every boundary hex.
+template <typename PointAt>
+bool hexCornersAndCentreAbove(const Hex& hex, PointAt&& pointAt, double threshold)
+{
+    const Vec3 x[8] = {pointAt(hex[0]), pointAt(hex[1]), pointAt(hex[2]), pointAt(hex[3]),
+                       pointAt(hex[4]), pointAt(hex[5]), pointAt(hex[6]), pointAt(hex[7])};
+    for (int c = 0; c < 8; ++c) {
+        Vec3 e[3];
+        double squared[3];
+        for (int k = 0; k < 3; ++k) {
+            e[k] = x[kHexCornerNeighbours[c][k]] - x[c];
+            squared[k] = e[k].lengthSqr();
+        }
+        if (detail::scaledJacobianFails(tripleProduct(e[0], e[1], e[2]), squared, threshold)) return false;
+    }
+    const auto axes = hexCentreAxes(x);
+    const double squared[3] = {axes[0].lengthSqr(), axes[1].lengthSqr(), axes[2].lengthSqr()};
+    return !detail::scaledJacobianFails(tripleProduct(axes[0], axes[1], axes[2]), squared, threshold);
+}
+
+/// A quad's own unit normal: the normalized cross product of its diagonals (the normal Verdict
+/// signs quad corners by); zero for a quad whose diagonals are parallel.
+template <typename PointAt>
+Vec3 quadOwnNormal(const Quad& quad, PointAt&& pointAt)
+{
+    const Vec3 n = (pointAt(quad[2]) - pointAt(quad[0])).cross(pointAt(quad[3]) - pointAt(quad[1]));
+    const double length = n.length();
+    return length > 0 ? n / length : Vec3(0.0);
+}
+
 /// Smallest scaled corner area of a quad, signed by the direction @a normal; <= 0 means inverted.
 template <typename PointAt>
 double quadMinScaledCornerArea(const Quad& quad, const Vec3& normal, PointAt&& pointAt)
@@ -85,31 +154,6 @@ double quadMinScaledCornerArea(const Quad& quad, const Vec3& normal, PointAt&& p
     }
     return worst;
 }
-
-namespace detail {
-
-/// Whether a corner with edge vectors of squared lengths @a aa, @a bb and signed doubled area
-/// @a q fails quadMinScaledCornerArea(...) > @a threshold (its value is <= threshold; a NaN
-/// value fails nothing, as std::min skips it there).
-inline bool quadCornerFails(double q, double aa, double bb, double threshold)
-{
-    // q <= 0: the value is q / lengths <= 0 or -1, under a positive threshold.
-    if (q <= 0) return true;
-    // Compared squared, without the square roots and the division: the value is q / sqrt(aa bb)
-    // within a few rounding errors, so outside a 1e-9 relative band around the threshold the
-    // squared comparison decides as the exact value would (normal-range magnitudes only).
-    const double p = aa * bb, qq = q * q;
-    if ((p > 1e-200) & (p < 1e200) & (qq > 1e-200) & (qq < 1e200)) {
-        const double bound = p * (threshold * threshold);
-        if (qq > bound * (1 + 1e-9)) return false;
-        if (qq < bound * (1 - 1e-9)) return true;
-    }
-    const double lengths = std::sqrt(aa) * std::sqrt(bb);
-    const double value = lengths > 0 ? q / lengths : -1.0;
-    return value <= threshold;
-}
-
-} // namespace detail
 
 /// quadMinScaledCornerArea(quad, normal, pointAt) > threshold, for a positive @a threshold,
 /// with the same outcome in every case but mostly without square roots or divisions: the
@@ -146,17 +190,17 @@ bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, d
     const auto passes = [&](const Vec3& n) {
         for (int c = 0; c < 4; ++c) {
             const double q = cx[c] * n.x() + cy[c] * n.y() + cz[c] * n.z();
-            if (detail::quadCornerFails(q, squared[c], squared[(c + 3) % 4], threshold)) return false;
+            const double pair[2] = {squared[c], squared[(c + 3) % 4]};
+            if (detail::scaledJacobianFails(q, pair, threshold)) return false;
         }
         return true;
     };
     if (!passes(normal)) return false;
     if (!ownNormalToo) return true;
-    const Vec3 own = (p[2] - p[0]).cross(p[3] - p[1]);
-    const double length = own.length();
     // Corners positive against the given normal make the diagonals' cross product point its
-    // way (their sum is twice it), so a zero length here means a degenerate quad.
-    return length > 0 && passes(own / length);
+    // way (their sum is twice it), so a zero one here means a degenerate quad.
+    const Vec3 own = quadOwnNormal(quad, pointAt);
+    return own != Vec3(0.0) && passes(own);
 }
 
 } // namespace vdbmesh

@@ -229,6 +229,8 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
         mesh = refineOnce(mesh, flags, &refined);
         for (const auto& step : refined.times.stages) r.times.add(step.first, step.second);
         r.flagged.push_back(refined.flaggedAfterConversion);
+        r.invalidAtTemplate += refined.invalidAtTemplate;
+        r.invalidLeft += refined.invalidLeft;
         ++r.passes;
     }
     r.elementsAfter = elements(mesh).size();

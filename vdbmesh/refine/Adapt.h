@@ -72,6 +72,7 @@ struct AdaptReport {
     int passes = 0;                  ///< refinement passes done
     std::vector<size_t> flagged;     ///< per pass, flagged vertices (after conversion for hexes)
     size_t elementsBefore = 0, elementsAfter = 0;
+    size_t invalidAtTemplate = 0, invalidLeft = 0; ///< summed over the passes (RefineReport)
     StageTimes times;                ///< wall-clock seconds: flagging, then the refinement steps (all passes)
 };
 

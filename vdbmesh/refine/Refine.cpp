@@ -578,12 +578,20 @@ std::vector<DataArray> repeatCellData(const std::vector<DataArray>& in, size_t o
     return out;
 }
 
-/// Moves each vertex movers[i] of @a mesh to target[i], but not so far that a sub-hex's worst
-/// scaled corner Jacobian drops below min(kProjectionMinJacobian, half its value before the
-/// move): the move of every vertex of such a hex is halved, up to three times, then dropped.
-/// Rounds are Jacobi style (decided from the positions of the previous round), so the result
-/// does not depend on scheduling. Returns per mover whether its move was shortened or dropped.
-FilledArray<char> projectWithoutInverting(HexMesh& mesh, const std::vector<Index>& movers,
+/// Smallest scaled corner Jacobian a refined element may have and count as valid (the
+/// contouring's kMinValidCorner).
+constexpr double kMinValid = 1e-3;
+
+/// Moves each vertex movers[i] of @a points to target[i], but not so far that an element's
+/// worst value (@a worst(e, pointAt), a scaled corner measure) drops below
+/// min(kProjectionMinJacobian, half its value before the move): the move of every vertex of
+/// such an element is halved, up to three times, then dropped. Rounds are Jacobi style
+/// (decided from the positions of the previous round), so the result does not depend on
+/// scheduling. @a elements is a vector of hexes or quads. Returns per mover whether its move
+/// was shortened or dropped.
+template <typename Element, typename Worst>
+FilledArray<char> projectWithoutInverting(std::vector<Vec3>& points, const std::vector<Element>& elements,
+                                          Worst&& worst, const std::vector<Index>& movers,
                                           const std::vector<Vec3>& target)
 {
     constexpr double kProjectionMinJacobian = 0.05;
@@ -598,37 +606,35 @@ FilledArray<char> projectWithoutInverting(HexMesh& mesh, const std::vector<Index
     FilledArray<Index> slot; // vertex -> its index in movers
     resizeLarge(start, m);
     resizeLarge(halvings, m);
-    resizeLarge(slot, mesh.points.size());
-    forEachIndex(mesh.points.size(), [&](size_t v) { slot[v] = kNoSlot; });
+    resizeLarge(slot, points.size());
+    forEachIndex(points.size(), [&](size_t v) { slot[v] = kNoSlot; });
     forEachIndex(m, [&](size_t i) {
-        start[i] = mesh.points[movers[i]];
+        start[i] = points[movers[i]];
         halvings[i] = 0;
         slot[movers[i]] = Index(i);
     });
 
-    // Sub-hexes touching a moved vertex, with their worst corner before the move.
+    // Elements touching a moved vertex, with their worst corner before the move.
     auto moved = [&](Index v) { return slot[v] != kNoSlot; };
-    const std::vector<size_t> watched = indicesWhere(mesh.hexes.size(), [&](size_t h) {
-        return std::any_of(mesh.hexes[h].begin(), mesh.hexes[h].end(), moved);
+    const std::vector<size_t> watched = indicesWhere(elements.size(), [&](size_t e) {
+        return std::any_of(elements[e].begin(), elements[e].end(), moved);
     });
-    auto at = [&](Index v) { return mesh.points[v]; };
+    auto at = [&](Index v) { return points[v]; };
     FilledArray<double> before;
     resizeLarge(before, watched.size());
-    forEachIndex(watched.size(),
-                 [&](size_t k) { before[k] = hexMinScaledCornerJacobian(mesh.hexes[watched[k]], at); });
+    forEachIndex(watched.size(), [&](size_t k) { before[k] = worst(watched[k], at); });
 
     std::unique_ptr<std::atomic<char>[]> shrink(new std::atomic<char>[m]);
     while (true) { // ends: every round raises some vertex's halvings, which are bounded
         forEachIndex(m, [&](size_t i) {
             const double t = halvings[i] > kHalvings ? 0.0 : 1.0 / double(1 << halvings[i]);
-            mesh.points[movers[i]] = start[i] + t * (target[i] - start[i]);
+            points[movers[i]] = start[i] + t * (target[i] - start[i]);
             shrink[i].store(0, std::memory_order_relaxed);
         });
         std::atomic<bool> any{false};
         forEachIndex(watched.size(), [&](size_t k) {
-            const Hex& h = mesh.hexes[watched[k]];
-            if (hexMinScaledCornerJacobian(h, at) >= std::min(kProjectionMinJacobian, 0.5 * before[k])) return;
-            for (Index v : h)
+            if (worst(watched[k], at) >= std::min(kProjectionMinJacobian, 0.5 * before[k])) return;
+            for (Index v : elements[watched[k]])
                 if (moved(v) && halvings[slot[v]] <= kHalvings) {
                     shrink[slot[v]].store(1, std::memory_order_relaxed);
                     any.store(true, std::memory_order_relaxed);
@@ -641,6 +647,111 @@ FilledArray<char> projectWithoutInverting(HexMesh& mesh, const std::vector<Index
     }
     forEachIndex(m, [&](size_t i) { limited[i] = halvings[i] > 0; });
     return limited;
+}
+
+/// Elements still invalid (worst value <= kValid) after the projection: a poor parent whose
+/// template positions already fold a sub-element. Their new vertices (index >= @a firstNew; old
+/// ones stay) move one at a time, in index order, by steepest ascent of the total shortfall of
+/// their elements below kGoal (finite differences, a halving line search from half their mean
+/// edge length), then onto their surface if they are on one (@a newTags >= 0). A move is kept
+/// only if it lowers the shortfall and makes no valid element invalid. Rounds repeat while an
+/// element is invalid and some vertex moved (at most kRounds). The sets are small (a few
+/// vertices per ten thousand elements), so the moves run serially, in a fixed order.
+/// @a valid(e, pointAt) is worst(e, pointAt) > kValid, maybe faster (it scans every element).
+/// Returns how many elements were invalid before / are invalid after.
+template <typename Element, typename Worst, typename Valid>
+std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::vector<Element>& elements,
+                                        Worst&& worst, Valid&& valid, size_t firstNew,
+                                        const FilledArray<int>& newTags, const SurfaceProjector& project)
+{
+    constexpr double kValid = kMinValid;
+    constexpr double kGoal = 0.05;  // as the projection's
+    constexpr int kRounds = 50;
+    auto at = [&](Index v) { return points[v]; };
+    const std::vector<size_t> bad = indicesWhere(elements.size(), [&](size_t e) { return !valid(e, at); });
+    if (bad.empty()) return {0, 0};
+
+    std::vector<Index> movable;
+    for (size_t e : bad)
+        for (Index v : elements[e]) movable.push_back(v);
+    std::sort(movable.begin(), movable.end());
+    movable.erase(std::unique(movable.begin(), movable.end()), movable.end());
+    // (vertex, element) for every element around a movable vertex, sorted by vertex.
+    auto isMovable = [&](Index v) { return std::binary_search(movable.begin(), movable.end(), v); };
+    const std::vector<size_t> around = indicesWhere(elements.size(), [&](size_t e) {
+        return std::any_of(elements[e].begin(), elements[e].end(), isMovable);
+    });
+    std::vector<std::pair<Index, size_t>> incidence;
+    for (size_t e : around)
+        for (Index v : elements[e])
+            if (isMovable(v)) incidence.emplace_back(v, e);
+    std::sort(incidence.begin(), incidence.end());
+
+    struct Standing {
+        double shortfall = 0; ///< sum over the elements of max(kGoal - worst, 0)
+        size_t invalid = 0;
+    };
+    auto standing = [&](size_t first, size_t last) {
+        Standing s;
+        for (size_t k = first; k < last; ++k) {
+            const double w = worst(incidence[k].second, at);
+            s.shortfall += std::max(kGoal - w, 0.0);
+            s.invalid += w <= kValid;
+        }
+        return s;
+    };
+    // One steepest-ascent move of vertex v (its elements incidence[first, last)); true if kept.
+    auto ascend = [&](Index v, size_t first, size_t last, const Standing& now, const auto& place) {
+        const Vec3 start = points[v];
+        const int tag = v >= firstNew ? newTags[v - firstNew] : -1;
+        double edge = 0;
+        size_t edges = 0;
+        for (size_t k = first; k < last; ++k)
+            for (Index u : elements[incidence[k].second]) edge += (points[u] - start).length(), ++edges;
+        edge /= double(edges);
+        const double h = 1e-4 * edge;
+        Vec3 descent(0.0); // minus the shortfall's gradient, through the placement
+        for (int d = 0; d < 3; ++d) {
+            Vec3 p = start;
+            p[d] += h;
+            points[v] = place(p, tag);
+            const double plus = standing(first, last).shortfall;
+            p[d] = start[d] - h;
+            points[v] = place(p, tag);
+            descent[d] = (standing(first, last).shortfall - plus) / (2 * h);
+        }
+        const double length = descent.length();
+        if (length > 0) {
+            const Vec3 direction = descent / length;
+            for (double step = 0.5 * edge; step > 1e-3 * h; step *= 0.5) {
+                points[v] = place(start + step * direction, tag);
+                const Standing next = standing(first, last);
+                if (next.shortfall < now.shortfall && next.invalid <= now.invalid) return true;
+            }
+        }
+        points[v] = start;
+        return false;
+    };
+    // First on their surfaces; where that cannot make an element valid, free (a valid element
+    // a fraction of a cell off the surface is better than an inverted one).
+    size_t invalid = bad.size();
+    for (bool onSurface : {true, false}) {
+        auto place = [&](const Vec3& p, int tag) { return onSurface && tag >= 0 && project ? project(p, tag) : p; };
+        for (int round = 0; round < kRounds && invalid > 0; ++round) {
+            bool movedAny = false;
+            for (size_t first = 0; first < incidence.size();) {
+                const Index v = incidence[first].first;
+                size_t last = first;
+                while (last < incidence.size() && incidence[last].first == v) ++last;
+                const Standing now = standing(first, last);
+                if (now.invalid > 0 && (v >= firstNew || !onSurface)) movedAny |= ascend(v, first, last, now, place);
+                first = last;
+            }
+            if (!movedAny) break;
+            invalid = countWhere(bad.size(), [&](size_t k) { return !valid(bad[k], at); });
+        }
+    }
+    return {bad.size(), invalid};
 }
 
 /// Points and where the projector moves them: vertex ids (or new-point numbers), their targets.
@@ -850,10 +961,20 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     appendMoved(onSurface, out.points, movers, moverTargets);
     rep.projected = movers.size();
     rep.oldProjected = addSettlingOldVertices(mesh, flags, oldTags, project, movers, moverTargets);
-    const FilledArray<char> limited = projectWithoutInverting(out, movers, moverTargets);
+    const FilledArray<char> limited = projectWithoutInverting(
+        out.points, out.hexes, [&](size_t h, const auto& at) { return hexMinScaledCornerJacobian(out.hexes[h], at); },
+        movers, moverTargets);
     rep.projectionLimited = countWhere(rep.projected, [&](size_t i) { return limited[i] != 0; });
     rep.oldProjectionLimited = countWhere(rep.oldProjected, [&](size_t k) { return limited[rep.projected + k] != 0; });
     clock.mark("projection");
+    std::tie(rep.invalidAtTemplate, rep.invalidLeft) = repairInvalid(
+        out.points, out.hexes,
+        [&](size_t h, const auto& at) {
+            return std::min(hexMinScaledCornerJacobian(out.hexes[h], at), hexCenterScaledJacobian(out.hexes[h], at));
+        },
+        [&](size_t h, const auto& at) { return hexCornersAndCentreAbove(out.hexes[h], at, kMinValid); }, nPoints,
+        newTags, project);
+    clock.mark("repair");
 
     // Boundary quads: the refined faces of each boundary quad's hex.
     const std::vector<size_t> owner = boundaryOwners(mesh.hexes, faceTags, mesh.boundary.size());
@@ -937,16 +1058,17 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
         const Stencil stencil = quadStencil(rec, mesh.quads);
         Vec3 p(0.0);
         for (int k = 0; k < stencil.size; ++k) p += stencil.weights[k] * mesh.points[stencil.ids[k]];
-        const int tag = rec.key.kind == kEdgeKey ? edgeTags.find(rec.key.a, rec.key.b) : tagOf(rec.key.a);
-        if (project) p = project(p, tag);
-        newTags[i] = tag;
+        newTags[i] = rec.key.kind == kEdgeKey ? edgeTags.find(rec.key.a, rec.key.b) : tagOf(rec.key.a);
         out.points[nPoints + i] = p;
     });
+    const OnSurface onSurface = projectOntoSurfaces(out.points, nPoints, newTags, project);
     clock.mark("new points");
 
     const std::vector<size_t> quadOffsets = prefixSums(nQuad, [&](size_t q) { return tmpl[q]->quads.size(); });
     resizeLarge(out.quads, quadOffsets.back());
     resizeLarge(out.tags, quadOffsets.back());
+    FilledArray<Vec3> parentNormal; // per sub-quad, its parent quad's unit normal
+    resizeLarge(parentNormal, quadOffsets.back());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nQuad), [&](const tbb::blocked_range<size_t>& r) {
         std::array<Index, 16> ids{};
         for (size_t q = r.begin(); q != r.end(); ++q) {
@@ -954,15 +1076,36 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
             for (int c = 0; c < 4; ++c) ids[c] = mesh.quads[q][c];
             for (size_t i = 4; i < points; ++i) ids[i] = fresh.idOfSlot(slotOffsets[q] + i - 4);
             size_t o = quadOffsets[q];
+            const Vec3 normal = quadOwnNormal(mesh.quads[q], [&](Index v) { return mesh.points[v]; });
             for (const Quad& sub : tmpl[q]->quads) {
                 out.tags[o] = tagOf(q);
+                parentNormal[o] = normal;
                 Quad& dst = out.quads[o++];
                 for (int k = 0; k < 4; ++k) dst[k] = ids[sub[k]];
             }
         }
     });
-
     clock.mark("sub-quads");
+
+    // New vertices go onto the surface as far as every sub-quad stays valid, against its
+    // parent's normal (no sub-quad flips over) and against its own (none folds in its plane).
+    std::vector<Index> movers;
+    std::vector<Vec3> moverTargets;
+    rep.projected = appendMoved(onSurface, out.points, movers, moverTargets);
+    const auto subQuadWorst = [&](size_t e, const auto& at) {
+        const Quad& sub = out.quads[e];
+        const double flip = quadMinScaledCornerArea(sub, parentNormal[e], at);
+        return std::min(flip, quadMinScaledCornerArea(sub, quadOwnNormal(sub, at), at));
+    };
+    const FilledArray<char> limited = projectWithoutInverting(out.points, out.quads, subQuadWorst, movers, moverTargets);
+    rep.projectionLimited = countWhere(rep.projected, [&](size_t i) { return limited[i] != 0; });
+    clock.mark("projection");
+    std::tie(rep.invalidAtTemplate, rep.invalidLeft) =
+        repairInvalid(out.points, out.quads, subQuadWorst,
+                      [&](size_t e, const auto& at) { return subQuadWorst(e, at) > kMinValid; }, nPoints, newTags,
+                      project);
+    releaseLarge(parentNormal);
+    clock.mark("repair");
     out.pointData = extendPointData(mesh.pointData, nPoints, fresh,
                                     [&](size_t i) { return quadStencil(fresh.record(i), mesh.quads); }, newTags,
                                     oldSurfaceTags(mesh.pointData, nPoints, mesh.quads, mesh.tags));

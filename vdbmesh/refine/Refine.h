@@ -51,10 +51,12 @@ struct RefineReport {
     size_t elementsOut = 0;
     size_t newVertices = 0;
     int passes = 0;                    ///< conversion passes over all hexes (the last changes nothing)
-    size_t projected = 0;              ///< new boundary vertices the projector moved (hexes)
-    size_t projectionLimited = 0;      ///< of those, moves shortened or dropped to keep sub-hexes valid
+    size_t projected = 0;              ///< new boundary vertices the projector moved
+    size_t projectionLimited = 0;      ///< of those, moves shortened or dropped to keep sub-elements valid
     size_t oldProjected = 0;           ///< flagged old boundary vertices off their surface, projected too
     size_t oldProjectionLimited = 0;   ///< of those, moves shortened or dropped
+    size_t invalidAtTemplate = 0;      ///< sub-elements invalid where the templates (and projection) put them
+    size_t invalidLeft = 0;            ///< of those, still invalid after their new vertices moved
     StageTimes times;                  ///< wall-clock seconds per step of the pass
 };
 
