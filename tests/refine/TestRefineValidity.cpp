@@ -117,3 +117,23 @@ TEST(RefineValidity, MriScanQuadsAndHexes)
     EXPECT_TRUE(h.boundaryMatches) << h.problem;
     expectNoInverted(hexes, "MRI hexes");
 }
+
+TEST(RefineValidity, RepairMakesNoValidElementInvalid)
+{
+    // Three feature passes on the bunny: sub-hexes of poor parents fold at their template
+    // positions, and a repair move that fixed one of them once folded a valid neighbour (the
+    // count of invalid elements around the vertex stayed the same, so the move was kept).
+    const Volume volume = surfaceLevelSet("bunny", 96);
+    ContourOptions o;
+    o.level = 3;
+    const HexMesh coarse = contourHexes(volume, o);
+    AdaptReport r;
+    const HexMesh hexes = adaptHexes(coarse, feature(0.1, 3), volume, 0.0, isosurfaceProjector(volume, o), &r);
+    report("bunny hexes", r, hexes.hexes.size());
+    EXPECT_EQ(r.passes, 3);
+    EXPECT_EQ(r.invalidLeft, 0u);
+    const test::HexCheck h = test::checkHexes(hexes);
+    EXPECT_TRUE(h.conforming) << h.problem;
+    EXPECT_TRUE(h.boundaryMatches) << h.problem;
+    expectNoInverted(hexes, "bunny hexes");
+}

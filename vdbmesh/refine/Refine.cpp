@@ -688,15 +688,24 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
     std::sort(incidence.begin(), incidence.end());
 
     struct Standing {
-        double shortfall = 0; ///< sum over the elements of max(kGoal - worst, 0)
-        size_t invalid = 0;
+        double shortfall = 0;      ///< sum over the elements of max(kGoal - worst, 0)
+        std::vector<char> invalid; ///< per element, worst <= kValid
+        bool any() const { return std::find(invalid.begin(), invalid.end(), 1) != invalid.end(); }
+        /// No element invalid here that is valid in @a other.
+        bool noNewInvalid(const Standing& other) const
+        {
+            for (size_t k = 0; k < invalid.size(); ++k)
+                if (invalid[k] > other.invalid[k]) return false;
+            return true;
+        }
     };
     auto standing = [&](size_t first, size_t last) {
         Standing s;
+        s.invalid.resize(last - first);
         for (size_t k = first; k < last; ++k) {
             const double w = worst(incidence[k].second, at);
             s.shortfall += std::max(kGoal - w, 0.0);
-            s.invalid += w <= kValid;
+            s.invalid[k - first] = w <= kValid;
         }
         return s;
     };
@@ -726,7 +735,7 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
             for (double step = 0.5 * edge; step > 1e-3 * h; step *= 0.5) {
                 points[v] = place(start + step * direction, tag);
                 const Standing next = standing(first, last);
-                if (next.shortfall < now.shortfall && next.invalid <= now.invalid) return true;
+                if (next.shortfall < now.shortfall && next.noNewInvalid(now)) return true;
             }
         }
         points[v] = start;
@@ -744,11 +753,12 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
                 size_t last = first;
                 while (last < incidence.size() && incidence[last].first == v) ++last;
                 const Standing now = standing(first, last);
-                if (now.invalid > 0 && (v >= firstNew || !onSurface)) movedAny |= ascend(v, first, last, now, place);
+                if ((v >= firstNew || !onSurface) && now.any()) movedAny |= ascend(v, first, last, now, place);
                 first = last;
             }
             if (!movedAny) break;
-            invalid = countWhere(bad.size(), [&](size_t k) { return !valid(bad[k], at); });
+            // Over every element a move can reach (a move keeps valid ones valid; counted anyway).
+            invalid = countWhere(around.size(), [&](size_t k) { return !valid(around[k], at); });
         }
     }
     return {bad.size(), invalid};
