@@ -34,10 +34,13 @@
 /// corner and full templates' 7 and 56 agree with the code). The interior points used here,
 /// like theirs, keep every sub-hex convex-cornered.
 ///
-/// Nor can an edge template of 11 valid hexes have 19 (in thirds, edge y = z = 0 refined): no
-/// hex holds two coplanar faces, so the 14 boundary quads of faces y = 0 and z = 0 need 11
-/// hexes at least, and 11 only as 3 cubes along the edge (each holding its two small quads)
-/// and 8 "wing" hexes, one on each remaining quad of those faces. A cube's two far corners
+/// Nor can an edge template of 11 valid hexes built as ours and theirs are have 19 (in thirds,
+/// edge y = z = 0 refined). No hex holds two coplanar faces, so a hex holds at most one quad of
+/// face y = 0 and one of z = 0; if only hexes at the edge hold one of each (as two adjacent
+/// faces), the 14 boundary quads of those faces need 11 hexes at least, and 11 only as 3 cubes
+/// along the edge (each holding its two small quads) and 8 "wing" hexes, one on each remaining
+/// quad of those faces. (Not covered: a strongly bent hex holding a quad of each face as two
+/// opposite faces. We found no valid template of that kind, and do not claim there is none.) A cube's two far corners
 /// (i, 1, 1) lie off the cube's faces (else a cube would hold a vertex twice or two coplanar
 /// faces): 2 interior points. The wing hexes on the middle quads of the faces, over
 /// x in [1, 2], each share a face with the middle cube, so both have the cube's edge
