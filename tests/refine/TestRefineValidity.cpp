@@ -12,6 +12,7 @@
 #include "vdbmesh/smooth/Smooth.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <iostream>
 
@@ -99,6 +100,13 @@ TEST(RefineValidity, MriScanQuadsAndHexes)
     EXPECT_EQ(rq.invalidLeft, 0u);
     EXPECT_TRUE(test::checkSurface(quads.quads).manifold);
     expectNoInverted(quads, "MRI quads");
+    {
+        // The repair moves vertices one at a time in a fixed order: the same bits on one thread.
+        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+        const QuadMesh serial = adaptQuads(coarseQuads, feature(0.3, 2), volume, 60.0, project);
+        EXPECT_EQ(serial.points, quads.points);
+        EXPECT_EQ(serial.quads, quads.quads);
+    }
 
     // Hexes at level 1 refined in a box: sub-hexes of poor parents fold where the templates put
     // them (11 before their repair).
