@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Real clients on real vdbmesh output: a smoothed hex mesh of a sphere level set made by
 # vdb_tool, and an exterior mesh around it, are read by Gmsh (all Jacobians positive); the first is
-# solved on by CalculiX (patch test).
+# solved on by CalculiX (patch test), and so is an adaptive mesh straight from refinement.
 set -euo pipefail
 VDBMESH=$1
 SRC=$2
@@ -33,3 +33,9 @@ GEO
   echo "gmsh reads $f: minJ=$minj"
 done
 "$PY" "$SRC/tests/e2e/patch_test.py" "$T"
+# An adaptive mesh as refinement leaves it (no smoothing): its transition templates solve too.
+mkdir -p "$T/adaptive"
+"$VDBMESH" -read "$T/sphere.vdb" -hex level=1 err=roi roi=sphere:0.7,0,0,0.5 -write "$T/adaptive/mesh.inp" \
+  >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+grep -q "refined 1 pass" "$T/log.txt" || { echo "the adaptive mesh was not refined:"; cat "$T/log.txt"; exit 1; }
+"$PY" "$SRC/tests/e2e/patch_test.py" "$T/adaptive"
