@@ -205,3 +205,36 @@ TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
     const test::HexCheck h = test::checkHexes(mesh);
     EXPECT_TRUE(h.conforming) << h.problem;
 }
+
+// The scan's quad surface at level 0: thin sheets and ridges one voxel across fold the
+// isosurface within a quad, so a quad with its corners on the surface is bent across its
+// diagonal (folds of 100-170 degrees; worst scaled Jacobian 0.0025 when every vertex stayed on
+// the surface). The tether lets those vertices off the surface as far as the quality needs and
+// pulls them back as far as it allows: the worst quad rises, the boundary stays as close.
+TEST(SmoothScan, MriQuadSurfaceFoldsGiveWay)
+{
+    const Volume volume = brainScan();
+    const ContourOptions co;
+    QuadMesh mesh = contourQuads(volume, co);
+    const QuadMesh contoured = mesh;
+    const SurfaceProjector project = isosurfaceProjector(volume, co);
+    SmoothReport r;
+    smoothQuadMesh(mesh, project, SmoothOptions{}, &r);
+    const QualityReport before = measureQuality(contoured, Convention::Verdict);
+    const QualityReport after = measureQuality(mesh, Convention::Verdict);
+    std::cout << test::qualityRow("MRI quads contoured", before) << "\n"
+              << test::qualityRow("MRI quads smoothed", after) << "\n";
+    EXPECT_EQ(after.inverted, 0u);
+    EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, 0.2);
+    EXPECT_GT(r.tethered, 0u);
+    auto meanDistance = [&](const QuadMesh& m) {
+        double sum = 0;
+        for (const Vec3& p : m.points) sum += (project(p, 0) - p).length();
+        return sum / double(m.points.size());
+    };
+    const double contouredDistance = meanDistance(contoured), smoothedDistance = meanDistance(mesh);
+    std::cout << "  distance to the isosurface (mean, voxels): contoured " << contouredDistance << ", smoothed "
+              << smoothedDistance << "\n";
+    EXPECT_LT(smoothedDistance, contouredDistance);
+    EXPECT_TRUE(test::checkSurface(mesh.quads).manifold);
+}

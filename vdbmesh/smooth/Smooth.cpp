@@ -168,15 +168,11 @@ void smoothQuadMesh(QuadMesh& mesh, const SurfaceProjector& project, const Smoot
     classifyVertices(n, mesh.quads, mesh.tags, mesh.points, mesh.pointData,
                      bool(project) && options.moveBoundary, /*interiorFree=*/false, kind, tag, feature, weak);
     QuadModel model{&mesh.quads, {}, incidentElements(mesh.quads, n)};
-    // The tether answers a bound of hex corners on a bent fan of boundary quads; a quad
-    // surface has no such corners, and its vertices stay on the surface.
-    SmoothOptions quadOptions = options;
-    quadOptions.surfaceTether = 0;
     model.reference.reserve(mesh.quads.size());
     for (const Quad& q : mesh.quads)
         model.reference.push_back((mesh.points[q[2]] - mesh.points[q[0]]).cross(mesh.points[q[3]] - mesh.points[q[1]]));
     runSmoothing(mesh, model, std::move(kind), std::move(tag), std::move(feature), std::move(weak), project,
-                 quadOptions, r);
+                 options, r);
 }
 
 } // namespace vdbmesh

@@ -27,8 +27,8 @@
 /// on elements left inverted. Feature vertices of elements still
 /// under SmoothOptions::featureFloor afterwards slide on their surface for more worst-first
 /// passes (quality before creases on noisy scans; a CAD part meeting the floor keeps them).
-/// Last, where a fan of boundary quads is too bent or folded for a good hex corner on it (a thin
-/// tip, a noisy fold), its vertices may leave the surface within SmoothOptions::surfaceTether
+/// Last, where a fan of boundary quads is too bent or folded for a good hex corner on it, or
+/// for a good quad (a thin tip, a noisy fold), its vertices may leave the surface within SmoothOptions::surfaceTether
 /// and come back as far as the quality allows. Then every boundary vertex still off its
 /// surface settles toward it once more (the first settle, on the unsmoothed mesh, could take
 /// many only part of the way), as far as no element drops under targetScaledJacobian (unless it
@@ -152,8 +152,9 @@ struct SmoothOptions {
     /// targetScaledJacobian (or its quality then, if lower) or gets a condition number over
     /// targetCondition (or its own); up to 3 rounds while the mesh's worst rises. Under
     /// featureFloor, all boundary vertices of an element take part, sharp features too (a CAD
-    /// part meeting the floor keeps its creases and corners on the surface). Hex meshes only
-    /// (smoothQuadMesh keeps its vertices on the surface). 0: no vertex leaves its surface.
+    /// part meeting the floor keeps its creases and corners on the surface). Quad surfaces too:
+    /// a quad straddling a fold of a noisy scan's isosurface is bent across its diagonal
+    /// wherever its corners sit on the surface. 0: no vertex leaves its surface.
     double surfaceTether = 1.0;
 };
 
