@@ -225,7 +225,7 @@ TEST(SmoothScan, MriQuadSurfaceFoldsGiveWay)
     std::cout << test::qualityRow("MRI quads contoured", before) << "\n"
               << test::qualityRow("MRI quads smoothed", after) << "\n";
     EXPECT_EQ(after.inverted, 0u);
-    EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, 0.2);
+    EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, 0.25); // 0.302 as measured
     EXPECT_GT(r.tethered, 0u);
     auto meanDistance = [&](const QuadMesh& m) {
         double sum = 0;

@@ -154,8 +154,10 @@ struct SmoothOptions {
     /// featureFloor, all boundary vertices of an element take part, sharp features too (a CAD
     /// part meeting the floor keeps its creases and corners on the surface). Quad surfaces too:
     /// a quad straddling a fold of a noisy scan's isosurface is bent across its diagonal
-    /// wherever its corners sit on the surface. 0: no vertex leaves its surface.
-    double surfaceTether = 1.0;
+    /// wherever its corners sit on the surface. 0: no vertex leaves its surface. (1 was the
+    /// default until the MRI scan's quads showed 2 better: min scaled Jacobian 0.234 -> 0.302,
+    /// the hexes 0.300 -> 0.303, with the same mean distance to the surface.)
+    double surfaceTether = 2.0;
 };
 
 struct SmoothReport {
