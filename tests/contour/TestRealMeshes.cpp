@@ -2,6 +2,7 @@
 // set and a CAD part from Debian's gmsh-doc (STEP, surfaced with `gmsh -2`). The quad and hex
 // boundaries must be closed oriented 2-manifolds with the input's Euler characteristic. And a
 // real MRI scan (volpack's brainsmall.den), whose noisy surface is where quads fold.
+#include "support/BrainScan.h"
 #include "support/DebianData.h"
 #include "support/MeshChecks.h"
 #include "vdbmesh/contour/DualContour.h"
@@ -129,13 +130,7 @@ TEST(RealMeshes, MriScanQuadsHaveNoInvertedCorner)
     // `-read brainsmall.den dims=128,128,84 offset=62 type=uint8 iso=60 -quad`, no smoothing:
     // a quad positive against its dual edge's grid direction can still fold in its own plane,
     // and quality (Verdict) signs corners by the quad's own normal. Both must be positive.
-    ReadOptions read;
-    read.dims = std::array<int, 3>{128, 128, 84};
-    read.offset = 62;
-    read.type = "uint8";
-    read.iso = 60;
-    const Volume volume = readVolume(
-        test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den"), read);
+    const Volume volume = test::brainScan();
     const QuadMesh surface = contourQuads(volume, ContourOptions{});
     ASSERT_GT(surface.quads.size(), 100000u);
     const test::SurfaceCheck c = test::checkSurface(surface.quads);

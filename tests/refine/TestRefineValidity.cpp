@@ -3,7 +3,7 @@
 // and sub-elements of poor parents that the templates' own positions fold are repaired.
 // Real data: the reference bunny and kitten turned into level sets, and an MRI head scan
 // (volpack's brainsmall.den, Debian package libvolpack1-dev), noisy and thin.
-#include "support/DebianData.h"
+#include "support/BrainScan.h"
 #include "support/MeshChecks.h"
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/inputs/ReadVolume.h"
@@ -19,17 +19,6 @@
 using namespace vdbmesh;
 
 namespace {
-
-Volume brainScan()
-{
-    ReadOptions o;
-    o.dims = std::array<int, 3>{128, 128, 84};
-    o.offset = 62;
-    o.type = "uint8";
-    o.iso = 60;
-    return readVolume(
-        test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den"), o);
-}
 
 Volume surfaceLevelSet(const std::string& name, int dim)
 {
@@ -86,7 +75,7 @@ TEST(RefineValidity, QuadFeatureRefinementOfRealSurfaces)
 
 TEST(RefineValidity, MriScanQuadsAndHexes)
 {
-    const Volume volume = brainScan();
+    const Volume volume = test::brainScan();
     ContourOptions o;
     o.level = 2;
     const SurfaceProjector project = isosurfaceProjector(volume, o);
@@ -94,7 +83,7 @@ TEST(RefineValidity, MriScanQuadsAndHexes)
     // checked, and some second-pass sub-quads of poor parents fold at their template positions.
     const QuadMesh coarseQuads = contourQuads(volume, o);
     AdaptReport rq;
-    const QuadMesh quads = adaptQuads(coarseQuads, feature(0.3, 2), volume, 60.0, project, &rq);
+    const QuadMesh quads = adaptQuads(coarseQuads, feature(0.3, 2), volume, test::kBrainIso, project, &rq);
     report("MRI quads", rq, quads.quads.size());
     EXPECT_EQ(rq.passes, 2);
     EXPECT_EQ(rq.invalidLeft, 0u);
@@ -103,7 +92,7 @@ TEST(RefineValidity, MriScanQuadsAndHexes)
     {
         // The repair moves vertices one at a time in a fixed order: the same bits on one thread.
         tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-        const QuadMesh serial = adaptQuads(coarseQuads, feature(0.3, 2), volume, 60.0, project);
+        const QuadMesh serial = adaptQuads(coarseQuads, feature(0.3, 2), volume, test::kBrainIso, project);
         EXPECT_EQ(serial.points, quads.points);
         EXPECT_EQ(serial.quads, quads.quads);
     }
@@ -117,7 +106,7 @@ TEST(RefineValidity, MriScanQuadsAndHexes)
     roi.kind = RefineCriteria::Kind::Roi;
     addRegionOfInterest(roi, "box:40,40,20,80,80,60");
     AdaptReport rh;
-    const HexMesh hexes = adaptHexes(coarse, roi, volume, 60.0, isosurfaceProjector(volume, o1), &rh);
+    const HexMesh hexes = adaptHexes(coarse, roi, volume, test::kBrainIso, isosurfaceProjector(volume, o1), &rh);
     report("MRI hexes", rh, hexes.hexes.size());
     EXPECT_EQ(rh.invalidLeft, 0u);
     const test::HexCheck h = test::checkHexes(hexes);

@@ -4,7 +4,7 @@
 // scaled Jacobian must rise above the contoured mesh's, and the boundary must come closer to
 // the isosurface than the contouring left it. A sub-box of the scan keeps the test fast.
 #include "SmoothTestUtil.h"
-#include "support/DebianData.h"
+#include "support/BrainScan.h"
 #include "support/MeshChecks.h"
 #include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/inputs/ReadVolume.h"
@@ -20,20 +20,8 @@ using namespace vdbmesh;
 
 namespace {
 
-constexpr double kBrainIso = 60;
-
-/// The scan as `-read brainsmall.den dims=128,128,84 offset=62 type=uint8 iso=60` reads it.
-Volume brainScan()
-{
-    const std::string den =
-        test::debianFile("libvolpack1-dev", "usr/share/doc/libvolpack1-dev/examples/brainsmall.den");
-    ReadOptions o;
-    o.dims = std::array<int, 3>{128, 128, 84};
-    o.offset = 62;
-    o.type = "uint8";
-    o.iso = kBrainIso;
-    return readVolume(den, o);
-}
+using test::brainScan;
+using test::kBrainIso;
 
 /// The scan cut to the index box [lo, hi] (outside it the background, so the cut is a flat face).
 Volume brainBox(const openvdb::Vec3d& lo, const openvdb::Vec3d& hi)
