@@ -107,7 +107,11 @@ public:
 
     void read(const Accessor& acc, const Vec3& index)
     {
-        mStart = openvdb::Coord(floorOf(index - Vec3(0.5)));
+        const openvdb::Coord start(floorOf(index - Vec3(0.5)));
+        // The grid does not change under a sampler: the same stencil holds the same values
+        // (Newton steps and line searches come back to the same half-voxel cell).
+        if (mAcc == &acc && start == mStart) return;
+        mStart = start;
         const openvdb::FloatTree::LeafNodeType* leaf = acc.probeConstLeaf(mStart);
         const openvdb::Coord local = mStart - (leaf ? leaf->origin() : openvdb::Coord());
         const bool inLeaf = leaf && local.x() <= 5 && local.y() <= 5 && local.z() <= 5;
@@ -175,16 +179,21 @@ public:
         const openvdb::Vec3i base = HalfVoxelStencil::floorOf(fineIndex);
         const openvdb::Vec3R uvw = fineIndex - base;
         const openvdb::Coord c(base);
-        float data[2][2][2];
-        const openvdb::FloatTree::LeafNodeType* leaf = mAccessor.probeConstLeaf(c);
-        const openvdb::Coord local = leaf ? c - leaf->origin() : openvdb::Coord(7);
-        if (local.x() < 7 && local.y() < 7 && local.z() < 7) {
-            const openvdb::Index o = openvdb::FloatTree::LeafNodeType::coordToOffset(local);
-            for (int x = 0; x < 2; ++x)
-                for (int y = 0; y < 2; ++y)
-                    for (int z = 0; z < 2; ++z) data[x][y][z] = leaf->getValue(o + (x << 6) + (y << 3) + z);
-        } else {
-            openvdb::tools::BoxSampler::getValues(data, mAccessor, c);
+        float (&data)[2][2][2] = mCorners;
+        // The grid does not change under a sampler: the last cell's corners still hold.
+        if (!mCornersRead || c != mCornersAt) {
+            const openvdb::FloatTree::LeafNodeType* leaf = mAccessor.probeConstLeaf(c);
+            const openvdb::Coord local = leaf ? c - leaf->origin() : openvdb::Coord(7);
+            if (local.x() < 7 && local.y() < 7 && local.z() < 7) {
+                const openvdb::Index o = openvdb::FloatTree::LeafNodeType::coordToOffset(local);
+                for (int x = 0; x < 2; ++x)
+                    for (int y = 0; y < 2; ++y)
+                        for (int z = 0; z < 2; ++z) data[x][y][z] = leaf->getValue(o + (x << 6) + (y << 3) + z);
+            } else {
+                openvdb::tools::BoxSampler::getValues(data, mAccessor, c);
+            }
+            mCornersAt = c;
+            mCornersRead = true;
         }
         return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
     }
@@ -309,6 +318,9 @@ private:
     mutable LeafBlock<openvdb::FloatTree> mBlock; ///< gridCorners' leaf neighbourhood
     mutable HalfVoxelStencil mStencil;            ///< worldGradient's samples
     mutable bool mBlockRead = false;
+    mutable float mCorners[2][2][2];  ///< boxSample's last cell corners
+    mutable openvdb::Coord mCornersAt; ///< and that cell
+    mutable bool mCornersRead = false;
 };
 
 } // namespace contour
