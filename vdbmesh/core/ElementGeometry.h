@@ -160,7 +160,9 @@ double quadMinScaledCornerArea(const Quad& quad, const Vec3& normal, PointAt&& p
 /// validity test of the contouring stage, run on every boundary quad several times.
 /// With @a ownNormalToo, the corners must also pass against the quad's own unit normal (the
 /// normalized cross product of its diagonals, the normal Verdict signs quad corners by): a quad
-/// can be positive against a given direction and still fold in its own plane.
+/// can be positive against a given direction and still fold in its own plane. (That part
+/// decides as quadMinScaledCornerArea against quadOwnNormal would, except within rounding of
+/// the threshold: the unit normal's length is folded into the corner's lengths.)
 template <typename PointAt>
 bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, double threshold,
                       bool ownNormalToo = false)
@@ -197,10 +199,18 @@ bool quadCornersAbove(const Quad& quad, const Vec3& normal, PointAt&& pointAt, d
     };
     if (!passes(normal)) return false;
     if (!ownNormalToo) return true;
-    // Corners positive against the given normal make the diagonals' cross product point its
-    // way (their sum is twice it), so a zero one here means a degenerate quad.
-    const Vec3 own = quadOwnNormal(quad, pointAt);
-    return own != Vec3(0.0) && passes(own);
+    // Against the own normal N unnormalized: the corner's value is (e x f).N / (|e| |f| |N|),
+    // the three lengths a scaled Jacobian's (so no square root, no division). Corners positive
+    // against the given normal make N point its way (their sum is twice it), so N = 0 means a
+    // degenerate quad, which fails here.
+    const Vec3 own = (p[2] - p[0]).cross(p[3] - p[1]);
+    const double ownSquared = own.lengthSqr();
+    for (int c = 0; c < 4; ++c) {
+        const double q = cx[c] * own.x() + cy[c] * own.y() + cz[c] * own.z();
+        const double lengths[3] = {squared[c], squared[(c + 3) % 4], ownSquared};
+        if (detail::scaledJacobianFails(q, lengths, threshold)) return false;
+    }
+    return true;
 }
 
 } // namespace vdbmesh
