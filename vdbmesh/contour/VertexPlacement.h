@@ -13,9 +13,8 @@
 namespace vdbmesh {
 namespace contour {
 
-/// Smallest scaled corner Jacobian an element may have and count as valid.
-constexpr double kMinValidCorner = 1e-3;
-
+/// Validity of the elements the vertex placement moves: corners above kMinValidCorner
+/// (core/ElementGeometry.h).
 struct HexValidity {
     const std::vector<Hex>* hexes;
     template <typename PointAt> bool operator()(size_t e, PointAt&& at) const

@@ -21,6 +21,10 @@ constexpr std::array<std::array<int, 3>, 8> kHexCornerNeighbours{{
 constexpr std::array<std::array<int, 2>, 12> kHexEdges{{
     {0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
 
+/// Smallest scaled corner Jacobian an element may have and count as valid, in contouring and
+/// refinement alike.
+constexpr double kMinValidCorner = 1e-3;
+
 inline double tripleProduct(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)); }
 
 namespace detail {

@@ -9,9 +9,12 @@
 ///    numbering is independent of the thread count;
 /// 3. new points are interpolated from the key alone (edge: its two ends; face: its four
 ///    corners; interior: the element), so a point gets the same position from either
-///    neighbour, then projected if it is on the boundary;
+///    neighbour, then projected if it is on the boundary, as far as no element it touches
+///    drops below its bound (projectWithoutInverting);
 /// 4. elements and boundary quads are written at offsets given by prefix sums of the template
-///    sizes.
+///    sizes;
+/// 5. elements still invalid (poor parents whose template positions fold a sub-element) are
+///    repaired by moving their vertices (repairInvalid; serial, on the few vertices involved).
 /// Steps that select or number things (prefix sums, unique keys, watched hexes) work on fixed
 /// chunks or integer scans, and the large arrays are first touched by the loops that fill them
 /// (FilledArray), so that nothing runs serially over the refined mesh.
@@ -578,9 +581,9 @@ std::vector<DataArray> repeatCellData(const std::vector<DataArray>& in, size_t o
     return out;
 }
 
-/// Smallest scaled corner Jacobian a refined element may have and count as valid (the
-/// contouring's kMinValidCorner).
-constexpr double kMinValid = 1e-3;
+/// The scaled corner Jacobian refinement keeps its elements above where it can: a projection
+/// stops short of lowering an element under it, and the repair aims at it.
+constexpr double kProjectionMinJacobian = 0.05;
 
 /// Moves each vertex movers[i] of @a points to target[i], but not so far that an element's
 /// worst value (@a worst(e, pointAt), a scaled corner measure) drops below
@@ -594,7 +597,6 @@ FilledArray<char> projectWithoutInverting(std::vector<Vec3>& points, const std::
                                           Worst&& worst, const std::vector<Index>& movers,
                                           const std::vector<Vec3>& target)
 {
-    constexpr double kProjectionMinJacobian = 0.05;
     constexpr int kHalvings = 3;
     constexpr Index kNoSlot = std::numeric_limits<Index>::max();
     const size_t m = movers.size();
@@ -649,23 +651,23 @@ FilledArray<char> projectWithoutInverting(std::vector<Vec3>& points, const std::
     return limited;
 }
 
-/// Elements still invalid (worst value <= kValid) after the projection: a poor parent whose
-/// template positions already fold a sub-element. Their new vertices (index >= @a firstNew; old
-/// ones stay) move one at a time, in index order, by steepest ascent of the total shortfall of
-/// their elements below kGoal (finite differences, a halving line search from half their mean
-/// edge length), then onto their surface if they are on one (@a newTags >= 0). A move is kept
-/// only if it lowers the shortfall and makes no valid element invalid. Rounds repeat while an
-/// element is invalid and some vertex moved (at most kRounds). The sets are small (a few
-/// vertices per ten thousand elements), so the moves run serially, in a fixed order.
-/// @a valid(e, pointAt) is worst(e, pointAt) > kValid, maybe faster (it scans every element).
+/// Elements still invalid (worst value <= kMinValidCorner) after the projection: a poor parent
+/// whose template positions already fold a sub-element. The vertices of those elements move one
+/// at a time, in index order, by steepest ascent of the total shortfall of their elements below
+/// kProjectionMinJacobian (finite differences, a halving line search from half their mean edge
+/// length). First only the new ones (index >= @a firstNew), each kept on its surface if it is on one
+/// (@a newTags >= 0); then, for what is still invalid, old and new ones alike, free of the
+/// surface. A move is kept only if it lowers the shortfall and makes no valid element invalid.
+/// Rounds repeat while an element is invalid and some vertex moved (at most kRounds per
+/// phase). The sets are small (a few vertices per ten thousand elements), so the moves run
+/// serially, in a fixed order. @a valid(e, pointAt) is worst(e, pointAt) > kMinValidCorner,
+/// maybe faster (it scans every element).
 /// Returns how many elements were invalid before / are invalid after.
 template <typename Element, typename Worst, typename Valid>
 std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::vector<Element>& elements,
                                         Worst&& worst, Valid&& valid, size_t firstNew,
                                         const FilledArray<int>& newTags, const SurfaceProjector& project)
 {
-    constexpr double kValid = kMinValid;
-    constexpr double kGoal = 0.05;  // as the projection's
     constexpr int kRounds = 50;
     auto at = [&](Index v) { return points[v]; };
     const std::vector<size_t> bad = indicesWhere(elements.size(), [&](size_t e) { return !valid(e, at); });
@@ -688,8 +690,8 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
     std::sort(incidence.begin(), incidence.end());
 
     struct Standing {
-        double shortfall = 0;      ///< sum over the elements of max(kGoal - worst, 0)
-        std::vector<char> invalid; ///< per element, worst <= kValid
+        double shortfall = 0;      ///< sum over the elements of max(kProjectionMinJacobian - worst, 0)
+        std::vector<char> invalid; ///< per element, worst <= kMinValidCorner
         bool any() const { return std::find(invalid.begin(), invalid.end(), 1) != invalid.end(); }
         /// No element invalid here that is valid in @a other.
         bool noNewInvalid(const Standing& other) const
@@ -704,8 +706,8 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
         s.invalid.resize(last - first);
         for (size_t k = first; k < last; ++k) {
             const double w = worst(incidence[k].second, at);
-            s.shortfall += std::max(kGoal - w, 0.0);
-            s.invalid[k - first] = w <= kValid;
+            s.shortfall += std::max(kProjectionMinJacobian - w, 0.0);
+            s.invalid[k - first] = w <= kMinValidCorner;
         }
         return s;
     };
@@ -982,7 +984,7 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
         [&](size_t h, const auto& at) {
             return std::min(hexMinScaledCornerJacobian(out.hexes[h], at), hexCenterScaledJacobian(out.hexes[h], at));
         },
-        [&](size_t h, const auto& at) { return hexCornersAndCentreAbove(out.hexes[h], at, kMinValid); }, nPoints,
+        [&](size_t h, const auto& at) { return hexCornersAndCentreAbove(out.hexes[h], at, kMinValidCorner); }, nPoints,
         newTags, project);
     clock.mark("repair");
 
@@ -1112,7 +1114,7 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
     clock.mark("projection");
     std::tie(rep.invalidAtTemplate, rep.invalidLeft) =
         repairInvalid(out.points, out.quads, subQuadWorst,
-                      [&](size_t e, const auto& at) { return subQuadWorst(e, at) > kMinValid; }, nPoints, newTags,
+                      [&](size_t e, const auto& at) { return subQuadWorst(e, at) > kMinValidCorner; }, nPoints, newTags,
                       project);
     releaseLarge(parentNormal);
     clock.mark("repair");

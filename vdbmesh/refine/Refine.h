@@ -83,9 +83,11 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
                     RefineReport* report = nullptr);
 
 /// One pass of template refinement of a quad surface (all 16 corner patterns have a template,
-/// so the flags are used as given). Every new vertex lies on the surface: it is projected onto
-/// the tag of its quad (an edge vertex: the smaller tag of its two quads). Tags, point and cell
-/// data as for refineHexes(); quads with no tags count as tag 0.
+/// so the flags are used as given). Every new vertex is projected onto the surface of the tag
+/// of its quad (an edge vertex: the smaller tag of its two quads), as far as no sub-quad flips
+/// over its parent's normal or folds against its own; sub-quads still invalid are repaired by
+/// moving their vertices (see RefineReport), so a few may end off the surface. Tags, point and
+/// cell data as for refineHexes(); quads with no tags count as tag 0.
 /// @throw std::invalid_argument if @a flags does not have one entry per point, or tags are
 ///   given but not one per quad.
 QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,

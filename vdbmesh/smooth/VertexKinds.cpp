@@ -4,6 +4,8 @@
 
 #include "vdbmesh/smooth/LocalImprover.h"
 
+#include "vdbmesh/core/ElementGeometry.h"
+
 #include <cmath>
 
 namespace vdbmesh {
@@ -43,13 +45,9 @@ void classifyVertices(size_t vertexCount, const std::vector<Quad>& quads, const 
     {
         const double cosTight = std::cos(kFlatSideDegrees * M_PI / 180.0);
         const Adjacency vertexQuads = incidentElements(quads, vertexCount);
-        std::vector<Vec3> normal(quads.size(), Vec3(0.0));
-        for (size_t q = 0; q < quads.size(); ++q) {
-            const Quad& k = quads[q];
-            const Vec3 n = (points[k[2]] - points[k[0]]).cross(points[k[3]] - points[k[1]]);
-            const double len = n.length();
-            if (len > 0) normal[q] = n / len;
-        }
+        std::vector<Vec3> normal(quads.size());
+        for (size_t q = 0; q < quads.size(); ++q)
+            normal[q] = quadOwnNormal(quads[q], [&](Index v) { return points[v]; });
         std::vector<Vec3> sides;
         for (size_t v = 0; v < vertexCount; ++v) {
             if (rank[v] < 2) continue;
