@@ -13,8 +13,13 @@ echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}
 build/tests/perf/bench_contour 100 200
 [ "${1:-}" = quick ] && exit 0
 echo
-echo "== quad surface of a radius-1000 sphere (2000^3 bounding box) =="
-build/tests/perf/profile_contour quad 0 1000 1
+# Each method once in a fresh process where it runs first (the first method of a process pays for
+# growing the heap), so the two cold runs compare; then alternating warm runs in one process.
+echo "== quad surface of a radius-1000 sphere (2000^3 bounding box): cold, ours then volumeToMesh first =="
+build/tests/perf/profile_contour quad 0 1000 1 "$(nproc)" ours
+build/tests/perf/profile_contour quad 0 1000 1 "$(nproc)" volumeToMesh | sed -n 1p
+echo "== the same, warm: 4 runs in one process, the first method alternating =="
+build/tests/perf/profile_contour quad 0 1000 4 "$(nproc)" | sed -n 1,6p
 echo
 echo "== interior hexes of a radius-400 sphere at level 1 =="
 build/tests/perf/profile_contour hex 1 400 1

@@ -1,6 +1,8 @@
 // Runs one contouring stage repeatedly on an OpenVDB level-set sphere, for a profiler
 // (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the per-stage times of the last run.
-// Usage: profile_contour quad|hex [level=0] [radius=200] [repeats=3] [threads=all]
+// Usage: profile_contour quad|hex [level=0] [radius=200] [repeats=3] [threads=all] [first=ours]
+// The two methods alternate which runs first; "first" (ours or volumeToMesh) says who starts.
+// With repeats=1 each in fresh processes, first=ours and first=volumeToMesh compare both cold.
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/HeapTuning.h"
 
@@ -31,9 +33,10 @@ int main(int argc, char** argv)
     const double radius = argc > 3 ? std::atof(argv[3]) : 200.0;
     const int repeats = argc > 4 ? std::atoi(argv[4]) : 3;
     const int threads = argc > 5 ? std::atoi(argv[5]) : tbb::info::default_concurrency();
+    const std::string first = argc > 6 ? argv[6] : "ours";
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::max(1, threads));
-    if (kind != "quad" && kind != "hex") {
-        std::fprintf(stderr, "usage: profile_contour quad|hex [level] [radius] [repeats] [threads]\n");
+    if ((kind != "quad" && kind != "hex") || (first != "ours" && first != "volumeToMesh")) {
+        std::fprintf(stderr, "usage: profile_contour quad|hex [level] [radius] [repeats] [threads] [ours|volumeToMesh]\n");
         return 2;
     }
     const auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
@@ -42,33 +45,76 @@ int main(int argc, char** argv)
     ContourReport report;
     double ours = 0, reference = 0; // summed, interleaved: a busy machine slows both alike
     using Clock = std::chrono::steady_clock;
+    // Page faults and kernel time per method: on a VM a fault costs microseconds, and a large
+    // run's time can be as much the kernel's (zeroing fresh pages) as the method's.
+    struct Kernel { long faults = 0; double seconds = 0; } oursKernel, referenceKernel;
+    const auto kernelNow = [] {
+        rusage u{};
+        getrusage(RUSAGE_SELF, &u);
+        return Kernel{u.ru_minflt + u.ru_majflt, double(u.ru_stime.tv_sec) + 1e-6 * double(u.ru_stime.tv_usec)};
+    };
+    const auto addSince = [&](Kernel& sum, const Kernel& from) {
+        const Kernel now = kernelNow();
+        sum.faults += now.faults - from.faults;
+        sum.seconds += now.seconds - from.seconds;
+    };
+    // One method's run, timed, with its page faults and kernel seconds. Its output is freed
+    // by the caller after the clock stops (freeing a finished mesh is not the extraction's).
+    const auto timed = [&](Kernel& kernel, auto&& run) {
+        const Kernel k0 = kernelNow();
+        const auto t0 = Clock::now();
+        run();
+        const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+        addSince(kernel, k0);
+        return seconds;
+    };
     for (int r = 0; r < repeats; ++r) {
         report = ContourReport{};
-        // Both outputs are freed after the clock stops: freeing a finished mesh is the
-        // caller's business, not the extraction's.
         QuadMesh quadMesh;
         HexMesh hexMesh;
-        auto t0 = Clock::now();
-        if (kind == "quad") {
-            quadMesh = contourQuads(volume, options, &report);
-            elements = quadMesh.quads.size();
-        } else {
-            hexMesh = contourHexes(volume, options, &report);
-            elements = hexMesh.hexes.size();
-        }
-        auto t1 = Clock::now();
         std::vector<openvdb::Vec3s> points;
         std::vector<openvdb::Vec3I> triangles;
         std::vector<openvdb::Vec4I> quads;
-        openvdb::tools::volumeToMesh(*volume.grid, points, triangles, quads, 0.0, 0.0);
-        auto t2 = Clock::now();
-        ours += std::chrono::duration<double>(t1 - t0).count();
-        reference += std::chrono::duration<double>(t2 - t1).count();
+        const auto runOurs = [&] {
+            return timed(oursKernel, [&] {
+                if (kind == "quad") {
+                    quadMesh = contourQuads(volume, options, &report);
+                    elements = quadMesh.quads.size();
+                } else {
+                    hexMesh = contourHexes(volume, options, &report);
+                    elements = hexMesh.hexes.size();
+                }
+            });
+        };
+        const auto runReference = [&] {
+            return timed(referenceKernel, [&] {
+                openvdb::tools::volumeToMesh(*volume.grid, points, triangles, quads, 0.0, 0.0);
+            });
+        };
+        // The method that runs first in a process pays for growing the heap (fresh pages,
+        // faulted in one by one); the second reuses what the first freed. The order alternates
+        // so that neither takes that cost every time.
+        const bool oursFirst = (r + (first == "ours" ? 0 : 1)) % 2 == 0;
+        double oursNow = 0, referenceNow = 0;
+        if (oursFirst) {
+            oursNow = runOurs();
+            referenceNow = runReference();
+        } else {
+            referenceNow = runReference();
+            oursNow = runOurs();
+        }
+        std::printf("  run %d (%s first): %.4f s, volumeToMesh %.4f s, ratio %.2f\n", r + 1,
+                    oursFirst ? "ours" : "volumeToMesh", oursNow, referenceNow, oursNow / referenceNow);
+        ours += oursNow;
+        reference += referenceNow;
     }
     std::printf("%d thread(s): ", threads);
     std::printf("%s level %d radius %.0f: %zu elements, %.4f s per run, volumeToMesh %.4f s, ratio %.2f\n",
                 kind.c_str(), options.level, radius, elements, ours / repeats, reference / repeats,
                 ours / reference);
+    std::printf("  page faults per run %ld (volumeToMesh %ld), kernel seconds per run %.3f (volumeToMesh %.3f)\n",
+                oursKernel.faults / repeats, referenceKernel.faults / repeats, oursKernel.seconds / repeats,
+                referenceKernel.seconds / repeats);
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
     std::printf("  peak resident memory %.2f GiB (grid, mesh and volumeToMesh's output included)\n",
