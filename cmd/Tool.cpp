@@ -350,6 +350,9 @@ void Tool::reportAdapt(const AdaptReport& r)
          << " elements";
     for (size_t k = 0; k < r.flagged.size(); ++k) line << (k ? ", " : " (flagged ") << r.flagged[k];
     if (!r.flagged.empty()) line << " vertices)";
+    if (r.reruns)
+        line << "; " << r.reruns << " pass(es) run again to refine whole the parents of transition elements a "
+             << "later pass refined";
     mNotes.push_back(line.str());
     // Always said: an element left invalid is a defect of the output, one repaired a change.
     if (r.invalidAtTemplate > 0)

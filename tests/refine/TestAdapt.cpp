@@ -6,6 +6,7 @@
 #include "vdbmesh/smooth/Smooth.h"
 #include "vdbmesh/inputs/Samples.h"
 #include "vdbmesh/refine/Adapt.h"
+#include "vdbmesh/refine/Templates.h"
 
 #include <openvdb/tools/Composite.h>
 #include <openvdb/tools/Interpolation.h>
@@ -16,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 using namespace vdbmesh;
 
@@ -148,4 +150,97 @@ TEST(Adapt, FeatureRefinementReachesTheUniformErrorWithFarFewerElements)
                 uniformVertexError, uniformShapeError, ratio);
     // (If no uniform level reaches the adaptive error, level 0 is a lower bound of what it takes.)
     EXPECT_LT(ratio, 0.5);
+}
+
+namespace {
+
+/// Largest ratio of two edges of one element, over @a elements.
+template <typename Element, typename Point>
+double worstEdgeRatio(const std::vector<Element>& elements, const std::vector<Point>& points,
+                      const std::vector<std::array<int, 2>>& edges)
+{
+    double worst = 1.0;
+    for (const Element& e : elements) {
+        double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+        for (const auto& edge : edges) {
+            const auto& a = points[e[edge[0]]];
+            const auto& b = points[e[edge[1]]];
+            double l2 = 0.0;
+            for (size_t k = 0; k < a.size(); ++k) l2 += (double(a[k]) - double(b[k])) * (double(a[k]) - double(b[k]));
+            lo = std::min(lo, std::sqrt(l2));
+            hi = std::max(hi, std::sqrt(l2));
+        }
+        worst = std::max(worst, hi / lo);
+    }
+    return worst;
+}
+
+const std::vector<std::array<int, 2>> kHexEdges{{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                                {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+const std::vector<std::array<int, 2>> kQuadEdges{{0, 1}, {1, 2}, {2, 3}, {3, 0}};
+
+/// Vec3 as an indexable point for worstEdgeRatio.
+std::vector<std::array<double, 3>> asArrays(const std::vector<Vec3>& points)
+{
+    std::vector<std::array<double, 3>> out(points.size());
+    for (size_t i = 0; i < points.size(); ++i) out[i] = {points[i].x(), points[i].y(), points[i].z()};
+    return out;
+}
+
+} // namespace
+
+// A second pass that refined the first pass's transition elements would stack a transition
+// inside a transition: elements spanning two levels, edges up to 9 times apart (on this box
+// 5.4 for quads, 6.36 for hexes before the rule). Instead their parents are refined whole in a
+// rerun of the first pass, and no element has edges further apart than the templates' own
+// elements on a unit cell (3 and 4) times those of the coarse mesh (1.5): 3.0 and 4.5.
+TEST(Adapt, LaterPassesRefineNoTransitionElementOfAnEarlierOne)
+{
+    double quadBound = 1.0, hexBound = 1.0;
+    for (unsigned p = 0; p < 16; ++p) {
+        const QuadTemplate& t = quadTemplate(std::uint8_t(p));
+        quadBound = std::max(quadBound, worstEdgeRatio(t.quads, t.points, kQuadEdges));
+    }
+    for (unsigned p = 0; p < 256; ++p)
+        if (hexPatternAdmissible(std::uint8_t(p))) {
+            const HexTemplate& t = hexTemplate(std::uint8_t(p));
+            hexBound = std::max(hexBound, worstEdgeRatio(t.hexes, t.points, kHexEdges));
+        }
+    std::printf("templates' worst edge ratio: quads %.3f, hexes %.3f\n", quadBound, hexBound);
+    ASSERT_LT(quadBound, 3.01);
+    ASSERT_LT(hexBound, 4.01);
+
+    SampleParams p;
+    p.voxel = 0.01;
+    const Sample s = makeSample("box", p); // flat faces: the templates' positions are kept
+    ContourOptions o;
+    o.level = 3;
+    RefineCriteria c;
+    c.kind = RefineCriteria::Kind::Roi;
+    addRegionOfInterest(c, "sphere:0,0,0.4,0.25");
+    c.depth = 2;
+    const SurfaceProjector project = isosurfaceProjector(s.volume, o);
+
+    // A parent's own edges differ (the box's boundary layer: 1.5), and its parts inherit that.
+    const QuadMesh coarseQuads = contourQuads(s.volume, o);
+    const HexMesh coarseHexes = contourHexes(s.volume, o);
+    quadBound *= worstEdgeRatio(coarseQuads.quads, asArrays(coarseQuads.points), kQuadEdges);
+    hexBound *= worstEdgeRatio(coarseHexes.hexes, asArrays(coarseHexes.points), kHexEdges);
+
+    AdaptReport quadReport;
+    const QuadMesh quads = adaptQuads(coarseQuads, c, s.volume, 0.0, project, &quadReport);
+    EXPECT_EQ(quadReport.passes, 2);
+    EXPECT_GE(quadReport.reruns, 1u);
+    const double quadRatio = worstEdgeRatio(quads.quads, asArrays(quads.points), kQuadEdges);
+    EXPECT_LE(quadRatio, quadBound * 1.01);
+
+    AdaptReport hexReport;
+    const HexMesh hexes = adaptHexes(coarseHexes, c, s.volume, 0.0, project, &hexReport);
+    expectValid(hexes);
+    EXPECT_EQ(hexReport.passes, 2);
+    EXPECT_GE(hexReport.reruns, 1u);
+    const double hexRatio = worstEdgeRatio(hexes.hexes, asArrays(hexes.points), kHexEdges);
+    EXPECT_LE(hexRatio, hexBound * 1.01);
+    std::printf("two passes on the box: worst edge ratio quads %.3f (%zu reruns), hexes %.3f (%zu reruns)\n",
+                quadRatio, quadReport.reruns, hexRatio, hexReport.reruns);
 }

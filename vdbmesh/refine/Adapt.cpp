@@ -2,6 +2,7 @@
 
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/refine/Refine.h"
+#include "vdbmesh/refine/Templates.h"
 
 #include <openvdb/tools/Interpolation.h>
 
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <tuple>
 #include <vector>
 
 namespace vdbmesh {
@@ -190,26 +192,125 @@ private:
 
 /// The cell array that carries an element field through the passes (removed at the end).
 const char* const kElementErrorArray = "vdbmesh_refine_element_error";
+/// The cell array that tells each sub-element of a pass which element it came from.
+const char* const kParentArray = "vdbmesh_refine_parent";
+
+/// Bit c set when corner c of @a element is flagged (the pattern that picks its template).
+template <typename Element>
+unsigned cornerPattern(const Element& element, const std::vector<char>& flags)
+{
+    unsigned pattern = 0;
+    for (size_t c = 0; c < element.size(); ++c)
+        if (flags[element[c]]) pattern |= 1u << c;
+    return pattern;
+}
+
+/// Whether a template's sub-element (its points, in sixths of the parent's cell) is a regular
+/// part of its parent: an axis-aligned cube (square) at the corners of its box. The others are
+/// a partial template's transition elements.
+template <typename Points, typename Element>
+bool regularPart(const Points& points, const Element& sub)
+{
+    constexpr size_t kAxes = std::tuple_size<typename Points::value_type>::value;
+    int lo[kAxes], hi[kAxes];
+    for (size_t a = 0; a < kAxes; ++a) {
+        lo[a] = hi[a] = points[sub[0]][a];
+        for (Index i : sub) {
+            lo[a] = std::min(lo[a], int(points[i][a]));
+            hi[a] = std::max(hi[a], int(points[i][a]));
+        }
+        if (hi[a] - lo[a] != hi[0] - lo[0] || hi[a] == lo[a]) return false;
+    }
+    unsigned corners = 0; // bit per corner of the box the sub-element's points take
+    for (Index i : sub) {
+        unsigned bit = 0;
+        for (size_t a = 0; a < kAxes; ++a) {
+            if (points[i][a] != lo[a] && points[i][a] != hi[a]) return false;
+            bit |= unsigned(points[i][a] == hi[a]) << a;
+        }
+        corners |= 1u << bit;
+    }
+    return corners == (1u << sub.size()) - 1;
+}
+
+/// Per corner pattern, per sub-element of its template: regularPart().
+std::vector<std::vector<char>> regularHexParts()
+{
+    std::vector<std::vector<char>> parts(256);
+    for (unsigned p = 0; p < 256; ++p) {
+        if (!hexPatternAdmissible(std::uint8_t(p))) continue;
+        const HexTemplate& t = hexTemplate(std::uint8_t(p));
+        for (const Hex& h : t.hexes) parts[p].push_back(regularPart(t.points, h));
+    }
+    return parts;
+}
+std::vector<std::vector<char>> regularQuadParts()
+{
+    std::vector<std::vector<char>> parts(16);
+    for (unsigned p = 0; p < 16; ++p) {
+        const QuadTemplate& t = quadTemplate(std::uint8_t(p));
+        for (const Quad& q : t.quads) parts[p].push_back(regularPart(t.points, q));
+    }
+    return parts;
+}
+
+/// One accepted pass's output: the mesh, each element's parent in the pass's input, and
+/// whether it is a transition element (not a regular part of its parent).
+template <typename MeshT>
+struct Level {
+    MeshT mesh;
+    std::vector<size_t> parent;
+    std::vector<char> transition;
+    RefineReport report;
+};
+
+/// Removes cell array @a name from @a data, returning its values.
+std::vector<double> takeArray(std::vector<DataArray>& data, const char* name)
+{
+    std::vector<double> values;
+    for (auto it = data.begin(); it != data.end(); ++it)
+        if (it->name == name) {
+            values = std::move(it->values);
+            data.erase(it);
+            break;
+        }
+    return values;
+}
 
 /// The refinement loop both mesh kinds share.
+///
+/// A transition element of one pass (a distorted part of a partial template) is not refined
+/// by a later pass: refining it again stacks transitions inside transitions, whose elements
+/// span two levels with edges 9 to 12 times apart. Where a pass would refine one, its parent
+/// is refined whole instead (all its corners flagged in the earlier pass), and the earlier
+/// pass and those after it run again, until no pass touches an earlier transition (red-green
+/// refinement's rule). Flags only grow, so this ends.
 template <typename MeshT, typename Elements, typename Boundary, typename RefineOnce>
 MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& volume, double iso,
             Elements elements, Boundary boundary, const std::vector<std::array<int, 2>>& edges,
-            RefineOnce refineOnce, AdaptReport* report)
+            RefineOnce refineOnce, const std::vector<std::vector<char>>& regularParts, AdaptReport* report)
 {
-    MeshT mesh = input;
     AdaptReport local;
     AdaptReport& r = report ? *report : local;
-    r.elementsBefore = elements(mesh).size();
+    r.elementsBefore = elements(input).size();
     const double voxel = voxelSize(volume);
     // A per-element field rides along as a cell array: refinement copies a parent's value to
     // its sub-elements, so each pass sees the error of the element it came from.
     const bool byElement = criteria.kind == RefineCriteria::Kind::Field && !criteria.elementField.values.empty();
+    std::vector<Level<MeshT>> levels(1);
+    levels[0].mesh = input;
     if (byElement) {
-        checkElementCount(criteria.elementField, elements(mesh).size());
-        setArray(mesh.cellData, DataArray{kElementErrorArray, 1, criteria.elementField.values});
+        checkElementCount(criteria.elementField, elements(input).size());
+        setArray(levels[0].mesh.cellData, DataArray{kElementErrorArray, 1, criteria.elementField.values});
     }
-    for (int pass = 0; pass < criteria.depth; ++pass) {
+    // Flags added to level k's vertices so that its transition elements are not refined later.
+    std::vector<std::vector<char>> wholeParents(1);
+    // Each rerun of a pass adds flags to an earlier level, where flags never go away while that
+    // level stays, so reruns are bounded; the cap only guards against a mistake in that argument.
+    const size_t kMaxReruns = 1000;
+    size_t k = 0;
+    while (k < size_t(criteria.depth)) {
+        MeshT& mesh = levels[k].mesh;
         StageClock clock(&r.times);
         const std::vector<double> sizes = vertexSizes(mesh.points, elements(mesh), edges);
         clock.mark("vertex sizes");
@@ -221,23 +322,67 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
         // Elements a voxel across are at the finest level: not refined further.
         for (size_t v = 0; v < flags.size(); ++v)
             if (sizes[v] < 1.5 * voxel) flags[v] = 0;
+        if (wholeParents[k].size() == flags.size())
+            for (size_t v = 0; v < flags.size(); ++v) flags[v] |= wholeParents[k][v];
         size_t flagged = 0;
         for (char f : flags) flagged += f != 0;
         clock.mark("flags");
         if (flagged == 0) break;
-        RefineReport refined;
-        mesh = refineOnce(mesh, flags, &refined);
-        for (const auto& step : refined.times.stages) r.times.add(step.first, step.second);
+        std::vector<double> ids(elements(mesh).size());
+        for (size_t e = 0; e < ids.size(); ++e) ids[e] = double(e);
+        setArray(mesh.cellData, DataArray{kParentArray, 1, std::move(ids)});
+        Level<MeshT> next;
+        next.mesh = refineOnce(mesh, flags, &next.report); // flags: converted to what was refined
+        for (const auto& step : next.report.times.stages) r.times.add(step.first, step.second);
+        // Transition elements of the previous pass that this one refined: their parents are
+        // refined whole instead, and that pass runs again.
+        if (k > 0 && r.reruns < kMaxReruns) {
+            const Level<MeshT>& here = levels[k];
+            const auto& parents = elements(levels[k - 1].mesh);
+            std::vector<char>& whole = wholeParents[k - 1];
+            if (whole.size() != levels[k - 1].mesh.points.size()) whole.assign(levels[k - 1].mesh.points.size(), 0);
+            bool rerun = false;
+            const auto& own = elements(mesh);
+            for (size_t e = 0; e < own.size(); ++e) {
+                if (!here.transition[e] || !cornerPattern(own[e], flags)) continue;
+                for (Index v : parents[here.parent[e]]) {
+                    rerun |= !whole[v];
+                    whole[v] = 1;
+                }
+            }
+            if (rerun) {
+                ++r.reruns;
+                --k;
+                levels.resize(k + 1);
+                wholeParents.resize(k + 1);
+                continue;
+            }
+        }
+        const std::vector<double> parentOf = takeArray(next.mesh.cellData, kParentArray);
+        takeArray(mesh.cellData, kParentArray);
+        next.parent.resize(parentOf.size());
+        next.transition.assign(parentOf.size(), 0);
+        const auto& own = elements(mesh);
+        for (size_t e = 0, first = 0; e < parentOf.size(); ++e) {
+            next.parent[e] = size_t(parentOf[e]);
+            if (e > 0 && next.parent[e] != next.parent[e - 1]) first = e; // a parent's parts are contiguous
+            const std::vector<char>& regular = regularParts[cornerPattern(own[next.parent[e]], flags)];
+            next.transition[e] = !regular[e - first];
+        }
+        levels.push_back(std::move(next));
+        wholeParents.emplace_back();
+        ++k;
+    }
+    for (size_t l = 1; l < levels.size(); ++l) {
+        const RefineReport& refined = levels[l].report;
         r.flagged.push_back(refined.flaggedAfterConversion);
         r.invalidAtTemplate += refined.invalidAtTemplate;
         r.invalidLeft += refined.invalidLeft;
-        ++r.passes;
     }
+    r.passes = int(levels.size()) - 1;
+    MeshT mesh = std::move(levels.back().mesh);
     r.elementsAfter = elements(mesh).size();
-    if (byElement)
-        mesh.cellData.erase(std::remove_if(mesh.cellData.begin(), mesh.cellData.end(),
-                                           [](const DataArray& a) { return a.name == kElementErrorArray; }),
-                            mesh.cellData.end());
+    if (byElement) takeArray(mesh.cellData, kElementErrorArray);
     return mesh;
 }
 
@@ -408,7 +553,7 @@ HexMesh adaptHexes(const HexMesh& mesh, const RefineCriteria& criteria, const Vo
         [](const HexMesh& m) -> const std::vector<Quad>& { return m.boundary; }, hexEdges(),
         [&](const HexMesh& m, std::vector<char>& flags, RefineReport* refined) {
             return refineHexes(m, flags, project, refined);
-        }, report);
+        }, regularHexParts(), report);
 }
 
 QuadMesh adaptQuads(const QuadMesh& mesh, const RefineCriteria& criteria, const Volume& volume, double iso,
@@ -419,7 +564,7 @@ QuadMesh adaptQuads(const QuadMesh& mesh, const RefineCriteria& criteria, const 
         [](const QuadMesh& m) -> const std::vector<Quad>& { return m.quads; }, quadEdges(),
         [&](const QuadMesh& m, std::vector<char>& flags, RefineReport* refined) {
             return refineQuads(m, flags, project, refined);
-        }, report);
+        }, regularQuadParts(), report);
 }
 
 } // namespace vdbmesh

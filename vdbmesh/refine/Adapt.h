@@ -73,11 +73,18 @@ struct AdaptReport {
     std::vector<size_t> flagged;     ///< per pass, flagged vertices (after conversion for hexes)
     size_t elementsBefore = 0, elementsAfter = 0;
     size_t invalidAtTemplate = 0, invalidLeft = 0; ///< summed over the passes (RefineReport)
+    /// Passes run again because a later pass would have refined their transition elements
+    /// (whose parents were then refined whole; see adaptHexes).
+    size_t reruns = 0;
     StageTimes times;                ///< wall-clock seconds: flagging, then the refinement steps (all passes)
 };
 
 /// Refines @a mesh by @a criteria, up to criteria.depth passes (stops when nothing is flagged
 /// or elements reach one voxel). New boundary vertices go onto the surface with @a project.
+/// A pass never refines the transition elements of an earlier one (the distorted parts of a
+/// partial template, next to a refined region): where it would, their parent is refined whole
+/// in the earlier pass, which runs again with the passes after it (AdaptReport::reruns). So
+/// transitions are not nested, and every element spans one level.
 /// @throw InputError if criteria.elementField is given but has not one value per element.
 HexMesh adaptHexes(const HexMesh& mesh, const RefineCriteria& criteria, const Volume& volume,
                    double iso, const SurfaceProjector& project, AdaptReport* report = nullptr);
