@@ -8,6 +8,7 @@
 #include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/inputs/Samples.h"
 #include "vdbmesh/refine/Refine.h"
+#include "vdbmesh/refine/Templates.h"
 
 #include "vdbmesh/smooth/Smooth.h"
 
@@ -232,33 +233,35 @@ TEST(RefineHexes, SameResultWithOneAndTwoThreads)
 
 /// The key Refine.h numbers a new vertex of a refined unit block by (kind: edge 0, face 1,
 /// inside 2; then the ends / corners / element; then its place there), worked out from its
-/// position: the block's vertices are the lattice points, new ones lie on sixths.
+/// position: the block's vertices are the lattice points, new ones lie on the template unit's
+/// fractions (kTemplateScale per cell), keyed in base kTemplateScale + 1.
 std::array<long long, 5> latticeKey(const Vec3& p, int n)
 {
     const int m = n + 1;
     auto id = [m](const std::array<int, 3>& c) { return (long long)(c[2] * m + c[1]) * m + c[0]; };
-    std::array<int, 3> lo{}, sixths{};
+    constexpr int S = kTemplateScale, base = kTemplateScale + 1;
+    std::array<int, 3> lo{}, units{};
     std::vector<int> free; // axes along which p is not on a lattice plane
     for (int k = 0; k < 3; ++k) {
-        const long long s = std::llround(p[k] * 6.0);
-        lo[k] = int(s / 6);
-        sixths[k] = int(s % 6);
-        if (sixths[k] != 0) free.push_back(k);
+        const long long s = std::llround(p[k] * S);
+        lo[k] = int(s / S);
+        units[k] = int(s % S);
+        if (units[k] != 0) free.push_back(k);
     }
     if (free.size() == 1) { // on an edge: ends a < b, place from a
         std::array<int, 3> hi = lo;
         ++hi[free[0]];
-        return {0, id(lo), id(hi), 0, sixths[free[0]]};
+        return {0, id(lo), id(hi), 0, units[free[0]]};
     }
     if (free.size() == 2) { // on a face: a the smallest corner, b < c its neighbours
         const int u = free[0], v = free[1]; // id(lo) is the smallest corner; +u steps 1 or m, +v more
         std::array<int, 3> cu = lo, cv = lo;
         ++cu[u];
         ++cv[v];
-        return {1, id(lo), id(cu), id(cv), 7 * sixths[u] + sixths[v]};
+        return {1, id(lo), id(cu), id(cv), base * units[u] + units[v]};
     }
     const long long hex = ((long long)lo[2] * n + lo[1]) * n + lo[0];
-    return {2, hex, 0, 0, 49 * sixths[0] + 7 * sixths[1] + sixths[2]};
+    return {2, hex, 0, 0, (base * units[0] + units[1]) * base + units[2]};
 }
 
 TEST(RefineHexes, NewVerticesAreNumberedInKeyOrder)

@@ -202,9 +202,11 @@ TEST(HexTemplates, CountsValidityVolumeAndFaces)
 
         const HexMesh m = templateMesh(t);
         // Positive everywhere, and not poor: on the unit cube the worst corner of the
-        // templates is 1/sqrt(3) (corner), 1/sqrt(6) (edge), 1/sqrt(10) (face).
+        // templates is 1/sqrt(3) (corner), 0.477 (edge) and 0.500 (face) with their interior
+        // points placed (scripts/template_search.py); at the lattice points the edge and face
+        // templates had 1/sqrt(6) = 0.408 and 1/sqrt(10) = 0.316.
         for (const Hex& h : m.hexes)
-            EXPECT_GT(hexMinScaledCornerJacobian(h, [&](Index i) { return m.points[i]; }), 0.3)
+            EXPECT_GT(hexMinScaledCornerJacobian(h, [&](Index i) { return m.points[i]; }), 0.47)
                 << "pattern " << p;
         EXPECT_NEAR(test::hexVolume(m), 1.0, 1e-12) << "pattern " << p;
         const test::HexCheck check = test::checkHexes(m);

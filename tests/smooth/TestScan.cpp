@@ -178,17 +178,20 @@ TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
 
     const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(127, 127, 83)); // the dims read
     const openvdb::BBoxd world = volume.grid->transform().indexToWorld(box);
-    const double voxel = volume.grid->voxelSize()[0];
+    // The brain touches the scan's first slice, and the tether may leave a boundary vertex off
+    // its surface there, within a local size (a level-2 cell, 4 voxels): 2.4 voxels below the
+    // first slice since the edge and face templates' interior points moved (2 before).
+    const double margin = 4 * volume.grid->voxelSize()[0];
     size_t outside = 0;
     for (const Vec3& p : mesh.points)
         for (int a = 0; a < 3; ++a)
-            if (p[a] < world.min()[a] - 2 * voxel || p[a] > world.max()[a] + 2 * voxel) {
+            if (p[a] < world.min()[a] - margin || p[a] > world.max()[a] + margin) {
                 ++outside;
                 break;
             }
     EXPECT_EQ(outside, 0u);
     EXPECT_EQ(after.inverted, 0u);
-    // 0.18 now (4e-5 with the runaway vertex); the scan target is 0.3.
+    // 0.29 now (4e-5 with the runaway vertex); the scan target is 0.3.
     EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, 0.1);
     const test::HexCheck h = test::checkHexes(mesh);
     EXPECT_TRUE(h.conforming) << h.problem;

@@ -205,7 +205,7 @@ unsigned cornerPattern(const Element& element, const std::vector<char>& flags)
     return pattern;
 }
 
-/// Whether a template's sub-element (its points, in sixths of the parent's cell) is a regular
+/// Whether a template's sub-element (its points in template units) is a regular
 /// part of its parent: an axis-aligned cube (square) at the corners of its box. The others are
 /// a partial template's transition elements.
 template <typename Points, typename Element>

@@ -45,14 +45,16 @@ namespace vdbmesh {
 namespace {
 
 constexpr int S = kTemplateScale;
+/// Positions on a face or inside an element are keyed in base S + 1 (0..S per axis).
+constexpr std::uint32_t kBase = S + 1;
 
 enum : std::uint32_t { kEdgeKey = 0, kFaceKey = 1, kInsideKey = 2 };
 
 /// Where a new point lies, in global terms.
-/// - edge: a < b its end vertices, pos its distance from a in sixths;
-/// - face: a the smallest corner id, b < c its two neighbours on the face, pos = 7 u + v with
-///   (u, v) its coordinates along a->b and a->c in sixths;
-/// - inside an element: a the element, pos its local coordinates in base 7.
+/// - edge: a < b its end vertices, pos its distance from a in template units (kTemplateScale);
+/// - face: a the smallest corner id, b < c its two neighbours on the face, pos = kBase u + v
+///   with (u, v) its coordinates along a->b and a->c in template units;
+/// - inside an element: a the element, pos its local coordinates in base kBase.
 struct PointKey {
     std::uint32_t kind = 0, a = 0, b = 0, c = 0, pos = 0;
 };
@@ -236,12 +238,12 @@ PointRecord hexPointRecord(const Hex& hex, Index element, const TemplateCoord3& 
         }
         PointRecord r;
         r.key = {kFaceKey, ids[frame[0]], ids[frame[1]], ids[frame[2]],
-                 std::uint32_t((du / S) * 7 + dv / S)};
+                 std::uint32_t(du / S) * kBase + std::uint32_t(dv / S)};
         r.opposite = ids[frame[3]];
         return r;
     }
     PointRecord r;
-    r.key = {kInsideKey, element, 0, 0, std::uint32_t(p[0] * 49 + p[1] * 7 + p[2])};
+    r.key = {kInsideKey, element, 0, 0, (std::uint32_t(p[0]) * kBase + p[1]) * kBase + p[2]};
     return r;
 }
 
@@ -256,7 +258,7 @@ PointRecord quadPointRecord(const Quad& quad, Index element, const TemplateCoord
         return edgeRecord(quad[quadCornerIndex(q0)], quad[quadCornerIndex(q1)], p[axis]);
     }
     PointRecord r;
-    r.key = {kInsideKey, element, 0, 0, std::uint32_t(p[0] * 7 + p[1])};
+    r.key = {kInsideKey, element, 0, 0, std::uint32_t(p[0]) * kBase + p[1]};
     return r;
 }
 
@@ -270,7 +272,7 @@ bool sharedStencil(const PointRecord& r, Stencil& s)
         return true;
     }
     if (r.key.kind == kFaceKey) {
-        const double u = double(r.key.pos / 7) / S, v = double(r.key.pos % 7) / S;
+        const double u = double(r.key.pos / kBase) / S, v = double(r.key.pos % kBase) / S;
         s.add(r.key.a, (1 - u) * (1 - v));
         s.add(r.key.b, u * (1 - v));
         s.add(r.key.c, (1 - u) * v);
@@ -285,8 +287,8 @@ Stencil hexStencil(const PointRecord& r, const std::vector<Hex>& hexes)
     Stencil s;
     if (sharedStencil(r, s)) return s;
     const Hex& hex = hexes[r.key.a];
-    const double x[3] = {double(r.key.pos / 49) / S, double((r.key.pos / 7) % 7) / S,
-                         double(r.key.pos % 7) / S};
+    const double x[3] = {double(r.key.pos / (kBase * kBase)) / S, double((r.key.pos / kBase) % kBase) / S,
+                         double(r.key.pos % kBase) / S};
     const auto& corner = hexCornerCoords();
     for (int c = 0; c < 8; ++c) {
         double w = 1;
@@ -301,7 +303,7 @@ Stencil quadStencil(const PointRecord& r, const std::vector<Quad>& quads)
     Stencil s;
     if (sharedStencil(r, s)) return s;
     const Quad& quad = quads[r.key.a];
-    const double x[2] = {double(r.key.pos / 7) / S, double(r.key.pos % 7) / S};
+    const double x[2] = {double(r.key.pos / kBase) / S, double(r.key.pos % kBase) / S};
     const auto& corner = quadCornerCoords();
     for (int c = 0; c < 4; ++c) {
         double w = 1;

@@ -17,6 +17,11 @@ namespace vdbmesh {
 namespace {
 
 constexpr std::uint8_t S = kTemplateScale;
+/// The designs below are written in sixths of the cell (the 3-refinement lattice and the face
+/// template's half height), then scaled to the template unit.
+constexpr std::uint8_t D = 6;
+constexpr std::uint8_t kPerSixth = S / D;
+static_assert(S % D == 0, "the template unit must refine the sixths");
 
 using SubHex = std::array<TemplateCoord3, 8>;
 using SubQuad = std::array<TemplateCoord2, 4>;
@@ -163,8 +168,8 @@ std::uint8_t mapQuadPattern(std::uint8_t pattern, const Symmetry2& g)
 std::vector<SubHex> cornerTemplate()
 {
     std::vector<SubHex> hexes{box(0, 0, 0, 2, 2, 2)};
-    const SubHex alongX{{{2, 0, 0}, {S, 0, 0}, {S, S, 0}, {2, 2, 0},
-                         {2, 0, 2}, {S, 0, S}, {S, S, S}, {2, 2, 2}}};
+    const SubHex alongX{{{2, 0, 0}, {D, 0, 0}, {D, D, 0}, {2, 2, 0},
+                         {2, 0, 2}, {D, 0, D}, {D, D, D}, {2, 2, 2}}};
     // Cyclic permutations of the axes carry the x piece to the y and z pieces.
     const Symmetry3 cycle{{2, 0, 1}, {false, false, false}};
     SubHex h = alongX;
@@ -177,17 +182,17 @@ std::vector<SubHex> cornerTemplate()
 
 /// The upper four quads of the 2D two-adjacent-corner template (flagged edge at y = 0), in the
 /// unit square: they take the three fine segments of the row y = 1/3 to the single top edge.
-const std::array<SubQuad, 4> kEdgeTransition2D{{{{{0, 2}, {2, 2}, {2, 4}, {0, S}}},
+const std::array<SubQuad, 4> kEdgeTransition2D{{{{{0, 2}, {2, 2}, {2, 4}, {0, D}}},
                                                 {{{2, 2}, {4, 2}, {4, 4}, {2, 4}}},
-                                                {{{4, 2}, {S, 2}, {S, S}, {4, 4}}},
-                                                {{{2, 4}, {4, 4}, {S, S}, {0, S}}}}};
+                                                {{{4, 2}, {D, 2}, {D, D}, {4, 4}}},
+                                                {{{2, 4}, {4, 4}, {D, D}, {0, D}}}}};
 
 /// Corners 0 and 1 flagged (edge along x at y = z = 0): three small cubes along the edge; the
 /// rest is split by the plane y = z into two wedges, each the upper part of the 2D edge
 /// template on its bottom face swept to the diagonal plane (z from 0 to y), mirrored for z.
 std::vector<SubHex> edgeTemplate()
 {
-    std::vector<SubHex> hexes{box(0, 0, 0, 2, 2, 2), box(2, 0, 0, 4, 2, 2), box(4, 0, 0, S, 2, 2)};
+    std::vector<SubHex> hexes{box(0, 0, 0, 2, 2, 2), box(2, 0, 0, 4, 2, 2), box(4, 0, 0, D, 2, 2)};
     std::vector<SubHex> wedge;
     for (const SubQuad& q : kEdgeTransition2D) {
         SubHex h{};
@@ -210,7 +215,7 @@ std::vector<SubHex> edgeTemplate()
 /// Corners 0-3 flagged (face z = 0): a 3x3 layer of small cubes, then a transition layer in
 /// two stages. Each column x in [i/3, (i+1)/3] takes its three fine squares to a strip across
 /// y at z = 2/3 (the 2D edge template in the yz plane; the middle column's inner points sit at
-/// z = 1/2); the middle strip then closes under the single top face, the side columns reach
+/// z = 1/2 in the design, placed by faceTemplatePlaced); the middle strip then closes under the single top face, the side columns reach
 /// the top edges directly. Each side face shows the 2D edge template, the top stays whole.
 std::vector<SubHex> faceTemplate()
 {
@@ -221,8 +226,8 @@ std::vector<SubHex> faceTemplate()
     // Middle column: yz cross-section swept from x = 1/3 to x = 2/3.
     const std::array<SubQuad, 4> middle{{{{{0, 2}, {2, 2}, {2, 3}, {0, 4}}},
                                          {{{2, 2}, {4, 2}, {4, 3}, {2, 3}}},
-                                         {{{4, 2}, {S, 2}, {S, 4}, {4, 3}}},
-                                         {{{2, 3}, {4, 3}, {S, 4}, {0, 4}}}}};
+                                         {{{4, 2}, {D, 2}, {D, 4}, {4, 3}}},
+                                         {{{2, 3}, {4, 3}, {D, 4}, {0, 4}}}}};
     for (const SubQuad& q : middle) {
         SubHex h{};
         for (int k = 0; k < 4; ++k) {
@@ -232,19 +237,18 @@ std::vector<SubHex> faceTemplate()
         hexes.push_back(positive(h));
     }
     // Top: the middle strip at z = 2/3 to the whole top face.
-    hexes.push_back({{{2, 0, 4}, {4, 0, 4}, {4, S, 4}, {2, S, 4},
-                      {0, 0, S}, {S, 0, S}, {S, S, S}, {0, S, S}}});
+    hexes.push_back({{{2, 0, 4}, {4, 0, 4}, {4, D, 4}, {2, D, 4},
+                      {0, 0, D}, {D, 0, D}, {D, D, D}, {0, D, D}}});
     // Side column x in [0, 1/3]; the one at x in [2/3, 1] is its mirror image.
     const std::array<SubHex, 4> side{{
-        {{{0, 0, 2}, {2, 0, 2}, {2, 2, 2}, {0, 2, 2}, {0, 0, S}, {2, 0, 4}, {2, 2, 3}, {0, 2, 4}}},
+        {{{0, 0, 2}, {2, 0, 2}, {2, 2, 2}, {0, 2, 2}, {0, 0, D}, {2, 0, 4}, {2, 2, 3}, {0, 2, 4}}},
         {{{0, 2, 2}, {2, 2, 2}, {2, 4, 2}, {0, 4, 2}, {0, 2, 4}, {2, 2, 3}, {2, 4, 3}, {0, 4, 4}}},
-        {{{0, 4, 2}, {2, 4, 2}, {2, S, 2}, {0, S, 2}, {0, 4, 4}, {2, 4, 3}, {2, S, 4}, {0, S, S}}},
-        {{{0, 2, 4}, {2, 2, 3}, {2, 4, 3}, {0, 4, 4}, {0, 0, S}, {2, 0, 4}, {2, S, 4}, {0, S, S}}}}};
-    const Symmetry3 mirrorX{{0, 1, 2}, {true, false, false}};
+        {{{0, 4, 2}, {2, 4, 2}, {2, D, 2}, {0, D, 2}, {0, 4, 4}, {2, 4, 3}, {2, D, 4}, {0, D, D}}},
+        {{{0, 2, 4}, {2, 2, 3}, {2, 4, 3}, {0, 4, 4}, {0, 0, D}, {2, 0, 4}, {2, D, 4}, {0, D, D}}}}};
     for (const SubHex& h : side) hexes.push_back(positive(h));
     for (const SubHex& h : side) {
-        SubHex m{};
-        for (int k = 0; k < 8; ++k) m[k] = mirrorX(h[k]);
+        SubHex m = h;
+        for (auto& q : m) q[0] = std::uint8_t(D - q[0]); // mirror x
         hexes.push_back(positive(m));
     }
     return hexes;
@@ -264,23 +268,23 @@ std::vector<SubHex> fullTemplate()
 std::vector<SubQuad> quadDesign(int kind)
 {
     switch (kind) {
-    case 0: return {square(0, 0, S, S)};
+    case 0: return {square(0, 0, D, D)};
     case 1: // corner 0: split along the diagonal from (1/3,1/3) to the far corner
-        return {square(0, 0, 2, 2), {{{2, 0}, {S, 0}, {S, S}, {2, 2}}},
-                {{{0, 2}, {2, 2}, {S, S}, {0, S}}}};
+        return {square(0, 0, 2, 2), {{{2, 0}, {D, 0}, {D, D}, {2, 2}}},
+                {{{0, 2}, {2, 2}, {D, D}, {0, D}}}};
     case 2: { // corners 0,1: fine row, then the transition to the top edge
-        std::vector<SubQuad> q{square(0, 0, 2, 2), square(2, 0, 4, 2), square(4, 0, S, 2)};
+        std::vector<SubQuad> q{square(0, 0, 2, 2), square(2, 0, 4, 2), square(4, 0, D, 2)};
         q.insert(q.end(), kEdgeTransition2D.begin(), kEdgeTransition2D.end());
         return q;
     }
     case 3: // corners 0,2: fine squares at both, the centre, two L-shapes split in two
-        return {square(0, 0, 2, 2), square(4, 4, S, S), square(2, 2, 4, 4),
-                {{{2, 0}, {S, 0}, {4, 2}, {2, 2}}}, {{{4, 2}, {S, 0}, {S, 4}, {4, 4}}},
-                {{{0, 2}, {2, 2}, {2, 4}, {0, S}}}, {{{2, 4}, {4, 4}, {4, S}, {0, S}}}};
+        return {square(0, 0, 2, 2), square(4, 4, D, D), square(2, 2, 4, 4),
+                {{{2, 0}, {D, 0}, {4, 2}, {2, 2}}}, {{{4, 2}, {D, 0}, {D, 4}, {4, 4}}},
+                {{{0, 2}, {2, 2}, {2, 4}, {0, D}}}, {{{2, 4}, {4, 4}, {4, D}, {0, D}}}};
     case 4: // corners 0,1,2: six fine squares, the L around corner 3 in two
-        return {square(0, 0, 2, 2), square(2, 0, 4, 2), square(4, 0, S, 2),
-                square(4, 2, S, 4), square(4, 4, S, S), square(2, 2, 4, 4),
-                {{{0, 2}, {2, 2}, {2, 4}, {0, S}}}, {{{2, 4}, {4, 4}, {4, S}, {0, S}}}};
+        return {square(0, 0, 2, 2), square(2, 0, 4, 2), square(4, 0, D, 2),
+                square(4, 2, D, 4), square(4, 4, D, D), square(2, 2, 4, 4),
+                {{{0, 2}, {2, 2}, {2, 4}, {0, D}}}, {{{2, 4}, {4, 4}, {4, D}, {0, D}}}};
     default: {
         std::vector<SubQuad> q;
         for (std::uint8_t j = 0; j < 3; ++j)
@@ -288,6 +292,64 @@ std::vector<SubQuad> quadDesign(int kind)
         return q;
     }
     }
+}
+
+/// A design in the template unit.
+std::vector<SubHex> scaled(std::vector<SubHex> subs)
+{
+    for (SubHex& h : subs)
+        for (auto& p : h)
+            for (auto& c : p) c = std::uint8_t(c * kPerSixth);
+    return subs;
+}
+std::vector<SubQuad> scaled(std::vector<SubQuad> subs)
+{
+    for (SubQuad& q : subs)
+        for (auto& p : q)
+            for (auto& c : p) c = std::uint8_t(c * kPerSixth);
+    return subs;
+}
+
+/// Moves the points inside the cell (none lies on a face, so the neighbours' subdivisions do not
+/// change) from the lattice to @a moves' places, in template units.
+std::vector<SubHex> withInteriorPoints(std::vector<SubHex> subs,
+                                       const std::vector<std::pair<TemplateCoord3, TemplateCoord3>>& moves)
+{
+    for (SubHex& h : subs)
+        for (auto& p : h)
+            for (const auto& [from, to] : moves)
+                if (p == from) {
+                    p = to;
+                    break;
+                }
+    return subs;
+}
+
+/// The edge and face templates' interior points where the worst scaled Jacobian of their hexes
+/// on the unit cube is largest with no condition number over 2.5 (the edge) or 3 (the face):
+/// found by a numerical search over the positions with the templates' own symmetries kept
+/// (mirror x, and y = z for the edge; mirror x and mirror y for the face), then rounded to
+/// sixtieths. The lattice positions (thirds, the face's half height) gave 1/sqrt(6) = 0.408 for
+/// the edge, 1/sqrt(10) = 0.316 for the face (condition 1.96 and 3.69); these give 0.477 and
+/// 0.500 (condition 2.48 and 2.79). The corner template's 1/sqrt(3) is its best already: its
+/// three hexes meet at the cube's diagonal.
+std::vector<SubHex> edgeTemplatePlaced()
+{
+    return withInteriorPoints(scaled(edgeTemplate()), {{{20, 20, 20}, {14, 23, 23}},
+                                                       {{40, 20, 20}, {46, 23, 23}},
+                                                       {{20, 40, 40}, {22, 43, 43}},
+                                                       {{40, 40, 40}, {38, 43, 43}}});
+}
+std::vector<SubHex> faceTemplatePlaced()
+{
+    return withInteriorPoints(scaled(faceTemplate()), {{{20, 20, 20}, {18, 20, 17}},
+                                                       {{40, 20, 20}, {42, 20, 17}},
+                                                       {{20, 40, 20}, {18, 40, 17}},
+                                                       {{40, 40, 20}, {42, 40, 17}},
+                                                       {{20, 20, 30}, {17, 20, 25}},
+                                                       {{40, 20, 30}, {43, 20, 25}},
+                                                       {{20, 40, 30}, {17, 40, 25}},
+                                                       {{40, 40, 30}, {43, 40, 25}}});
 }
 
 // ---- Indexing ------------------------------------------------------------------------------
@@ -360,10 +422,10 @@ struct HexTables {
         const std::vector<Symmetry3> syms = cubeSymmetries();
         const std::array<std::pair<std::uint8_t, std::vector<SubHex>>, 5> designs{{
             {0x00, {box(0, 0, 0, S, S, S)}},
-            {0x01, cornerTemplate()},
-            {0x03, edgeTemplate()},
-            {0x0F, faceTemplate()},
-            {0xFF, fullTemplate()}}};
+            {0x01, scaled(cornerTemplate())},
+            {0x03, edgeTemplatePlaced()},
+            {0x0F, faceTemplatePlaced()},
+            {0xFF, scaled(fullTemplate())}}};
         for (const auto& [canonical, subs] : designs)
             for (const Symmetry3& g : syms) {
                 const std::uint8_t p = mapHexPattern(canonical, g);
@@ -397,7 +459,7 @@ struct QuadTables {
         const std::array<std::uint8_t, 6> canonical{0x0, 0x1, 0x3, 0x5, 0x7, 0xF};
         std::array<bool, 16> done{};
         for (int kind = 0; kind < 6; ++kind) {
-            const std::vector<SubQuad> subs = quadDesign(kind);
+            const std::vector<SubQuad> subs = scaled(quadDesign(kind));
             for (const Symmetry2& g : squareSymmetries()) {
                 const std::uint8_t p = mapQuadPattern(canonical[kind], g);
                 if (done[p]) continue;

@@ -4,9 +4,11 @@
 /// hexes (the 28 admissible corner patterns: none, one corner, one edge, one face, all;
 /// "Method 2"), and the table that converts any hex corner pattern to an admissible one.
 ///
-/// Coordinates are integers in sixths of the unit cell (0..6): the 3-refinement lattice
-/// {0, 1/3, 2/3, 1} is the even values, and the face template's four transition points inside
-/// the cell sit at height 1/2 (value 3). Corner i of the unit hex / square is where the
+/// Coordinates are integers in sixtieths of the unit cell (0..60, kTemplateScale): the
+/// 3-refinement lattice {0, 1/3, 2/3, 1} is 0, 20, 40, 60. Every point on the cell's faces lies
+/// on that lattice; the edge and face templates' points inside the cell sit where their hexes'
+/// worst scaled Jacobian is largest (Templates.cpp: 0.477 and 0.500 on the unit cube, against
+/// 0.408 and 0.316 at the lattice points and the face template's half height). Corner i of the unit hex / square is where the
 /// canonical node i of vdbmesh/core/Mesh.h sits (hex: (0,0,0) (1,0,0) (1,1,0) (0,1,0), then the
 /// same at z = 1; quad: (0,0) (1,0) (1,1) (0,1)).
 ///
@@ -59,11 +61,11 @@
 namespace vdbmesh {
 
 /// Subdivisions of the unit cell edge in template coordinates.
-constexpr int kTemplateScale = 6;
+constexpr int kTemplateScale = 60;
 
-/// A point of a hex template, in sixths of the unit cube.
+/// A point of a hex template, in sixtieths of the unit cube.
 using TemplateCoord3 = std::array<std::uint8_t, 3>;
-/// A point of a quad template, in sixths of the unit square.
+/// A point of a quad template, in sixtieths of the unit square.
 using TemplateCoord2 = std::array<std::uint8_t, 2>;
 
 /// One hex template: its distinct points (the 8 corners first, in canonical order, then the
