@@ -5,6 +5,7 @@
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/smooth/Smooth.h"
 #include "vdbmesh/inputs/Samples.h"
+#include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/refine/Adapt.h"
 #include "vdbmesh/refine/Templates.h"
 
@@ -155,9 +156,8 @@ TEST(Adapt, FeatureRefinementReachesTheUniformErrorWithFarFewerElements)
 namespace {
 
 /// Largest ratio of two edges of one element, over @a elements.
-template <typename Element, typename Point>
-double worstEdgeRatio(const std::vector<Element>& elements, const std::vector<Point>& points,
-                      const std::vector<std::array<int, 2>>& edges)
+template <typename Element, typename Point, typename Edges>
+double worstEdgeRatio(const std::vector<Element>& elements, const std::vector<Point>& points, const Edges& edges)
 {
     double worst = 1.0;
     for (const Element& e : elements) {
@@ -175,9 +175,6 @@ double worstEdgeRatio(const std::vector<Element>& elements, const std::vector<Po
     return worst;
 }
 
-const std::vector<std::array<int, 2>> kHexEdges{{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
-                                                {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-const std::vector<std::array<int, 2>> kQuadEdges{{0, 1}, {1, 2}, {2, 3}, {3, 0}};
 
 /// Vec3 as an indexable point for worstEdgeRatio.
 std::vector<std::array<double, 3>> asArrays(const std::vector<Vec3>& points)

@@ -20,6 +20,8 @@ constexpr std::array<std::array<int, 3>, 8> kHexCornerNeighbours{{
 /// The 12 edges of the canonical hex.
 constexpr std::array<std::array<int, 2>, 12> kHexEdges{{
     {0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
+/// The 4 edges of a quad.
+constexpr std::array<std::array<int, 2>, 4> kQuadEdges{{{0, 1}, {1, 2}, {2, 3}, {3, 0}}};
 
 /// Smallest scaled corner Jacobian an element may have and count as valid, in contouring and
 /// refinement alike.

@@ -1,5 +1,6 @@
 #include "vdbmesh/refine/Adapt.h"
 
+#include "vdbmesh/core/ElementGeometry.h"
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/refine/Refine.h"
 #include "vdbmesh/refine/Templates.h"
@@ -45,9 +46,9 @@ bool inMask(const openvdb::GridBase& grid, const Vec3& world)
 }
 
 /// Mean length of the edges at each vertex (world).
-template <typename Element>
+template <typename Element, typename Edges>
 std::vector<double> vertexSizes(const std::vector<Vec3>& points, const std::vector<Element>& elements,
-                                const std::vector<std::array<int, 2>>& edges)
+                                const Edges& edges)
 {
     std::vector<double> sum(points.size(), 0.0);
     std::vector<int> count(points.size(), 0);
@@ -63,17 +64,6 @@ std::vector<double> vertexSizes(const std::vector<Vec3>& points, const std::vect
     return sum;
 }
 
-const std::vector<std::array<int, 2>>& hexEdges()
-{
-    static const std::vector<std::array<int, 2>> e{{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
-                                                   {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-    return e;
-}
-const std::vector<std::array<int, 2>>& quadEdges()
-{
-    static const std::vector<std::array<int, 2>> e{{0, 1}, {1, 2}, {2, 3}, {3, 0}};
-    return e;
-}
 
 std::vector<char> boundaryVertices(size_t n, const std::vector<Quad>& quads)
 {
@@ -195,16 +185,6 @@ const char* const kElementErrorArray = "vdbmesh_refine_element_error";
 /// The cell array that tells each sub-element of a pass which element it came from.
 const char* const kParentArray = "vdbmesh_refine_parent";
 
-/// Bit c set when corner c of @a element is flagged (the pattern that picks its template).
-template <typename Element>
-unsigned cornerPattern(const Element& element, const std::vector<char>& flags)
-{
-    unsigned pattern = 0;
-    for (size_t c = 0; c < element.size(); ++c)
-        if (flags[element[c]]) pattern |= 1u << c;
-    return pattern;
-}
-
 /// Whether a template's sub-element (its points in template units) is a regular
 /// part of its parent: an axis-aligned cube (square) at the corners of its box. The others are
 /// a partial template's transition elements.
@@ -233,24 +213,30 @@ bool regularPart(const Points& points, const Element& sub)
     return corners == (1u << sub.size()) - 1;
 }
 
-/// Per corner pattern, per sub-element of its template: regularPart().
-std::vector<std::vector<char>> regularHexParts()
+/// Per corner pattern, per sub-element of its template: regularPart() (worked out once).
+const std::vector<std::vector<char>>& regularHexParts()
 {
-    std::vector<std::vector<char>> parts(256);
-    for (unsigned p = 0; p < 256; ++p) {
-        if (!hexPatternAdmissible(std::uint8_t(p))) continue;
-        const HexTemplate& t = hexTemplate(std::uint8_t(p));
-        for (const Hex& h : t.hexes) parts[p].push_back(regularPart(t.points, h));
-    }
+    static const std::vector<std::vector<char>> parts = [] {
+        std::vector<std::vector<char>> r(256);
+        for (unsigned p = 0; p < 256; ++p) {
+            if (!hexPatternAdmissible(std::uint8_t(p))) continue;
+            const HexTemplate& t = hexTemplate(std::uint8_t(p));
+            for (const Hex& h : t.hexes) r[p].push_back(regularPart(t.points, h));
+        }
+        return r;
+    }();
     return parts;
 }
-std::vector<std::vector<char>> regularQuadParts()
+const std::vector<std::vector<char>>& regularQuadParts()
 {
-    std::vector<std::vector<char>> parts(16);
-    for (unsigned p = 0; p < 16; ++p) {
-        const QuadTemplate& t = quadTemplate(std::uint8_t(p));
-        for (const Quad& q : t.quads) parts[p].push_back(regularPart(t.points, q));
-    }
+    static const std::vector<std::vector<char>> parts = [] {
+        std::vector<std::vector<char>> r(16);
+        for (unsigned p = 0; p < 16; ++p) {
+            const QuadTemplate& t = quadTemplate(std::uint8_t(p));
+            for (const Quad& q : t.quads) r[p].push_back(regularPart(t.points, q));
+        }
+        return r;
+    }();
     return parts;
 }
 
@@ -285,9 +271,9 @@ std::vector<double> takeArray(std::vector<DataArray>& data, const char* name)
 /// is refined whole instead (all its corners flagged in the earlier pass), and the earlier
 /// pass and those after it run again, until no pass touches an earlier transition (red-green
 /// refinement's rule). Flags only grow, so this ends.
-template <typename MeshT, typename Elements, typename Boundary, typename RefineOnce>
+template <typename MeshT, typename Elements, typename Boundary, typename Edges, typename RefineOnce>
 MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& volume, double iso,
-            Elements elements, Boundary boundary, const std::vector<std::array<int, 2>>& edges,
+            Elements elements, Boundary boundary, const Edges& edges,
             RefineOnce refineOnce, const std::vector<std::vector<char>>& regularParts, AdaptReport* report)
 {
     AdaptReport local;
@@ -344,7 +330,7 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
             bool rerun = false;
             const auto& own = elements(mesh);
             for (size_t e = 0; e < own.size(); ++e) {
-                if (!here.transition[e] || !cornerPattern(own[e], flags)) continue;
+                if (!here.transition[e] || !flaggedCorners(own[e], flags)) continue;
                 for (Index v : parents[here.parent[e]]) {
                     rerun |= !whole[v];
                     whole[v] = 1;
@@ -366,7 +352,7 @@ MeshT adapt(const MeshT& input, const RefineCriteria& criteria, const Volume& vo
         for (size_t e = 0, first = 0; e < parentOf.size(); ++e) {
             next.parent[e] = size_t(parentOf[e]);
             if (e > 0 && next.parent[e] != next.parent[e - 1]) first = e; // a parent's parts are contiguous
-            const std::vector<char>& regular = regularParts[cornerPattern(own[next.parent[e]], flags)];
+            const std::vector<char>& regular = regularParts[flaggedCorners(own[next.parent[e]], flags)];
             next.transition[e] = !regular[e - first];
         }
         levels.push_back(std::move(next));
@@ -550,7 +536,7 @@ HexMesh adaptHexes(const HexMesh& mesh, const RefineCriteria& criteria, const Vo
 {
     return adapt(
         mesh, criteria, volume, iso, [](const HexMesh& m) -> const std::vector<Hex>& { return m.hexes; },
-        [](const HexMesh& m) -> const std::vector<Quad>& { return m.boundary; }, hexEdges(),
+        [](const HexMesh& m) -> const std::vector<Quad>& { return m.boundary; }, kHexEdges,
         [&](const HexMesh& m, std::vector<char>& flags, RefineReport* refined) {
             return refineHexes(m, flags, project, refined);
         }, regularHexParts(), report);
@@ -561,7 +547,7 @@ QuadMesh adaptQuads(const QuadMesh& mesh, const RefineCriteria& criteria, const 
 {
     return adapt(
         mesh, criteria, volume, iso, [](const QuadMesh& m) -> const std::vector<Quad>& { return m.quads; },
-        [](const QuadMesh& m) -> const std::vector<Quad>& { return m.quads; }, quadEdges(),
+        [](const QuadMesh& m) -> const std::vector<Quad>& { return m.quads; }, kQuadEdges,
         [&](const QuadMesh& m, std::vector<char>& flags, RefineReport* refined) {
             return refineQuads(m, flags, project, refined);
         }, regularQuadParts(), report);

@@ -122,15 +122,6 @@ size_t countFlags(const std::vector<char>& flags)
     return size_t(std::count_if(flags.begin(), flags.end(), [](char f) { return f != 0; }));
 }
 
-/// Bit c set when corner c of @a element is flagged: the pattern that picks its template.
-template <size_t N>
-std::uint8_t flaggedCorners(const std::array<Index, N>& element, const std::vector<char>& flags)
-{
-    std::uint8_t pattern = 0;
-    for (size_t c = 0; c < N; ++c)
-        if (flags[element[c]]) pattern |= std::uint8_t(1u << c);
-    return pattern;
-}
 
 /// Each element's template, @a templateOf(its flagged corners).
 template <typename Element, typename Template>

@@ -93,6 +93,16 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
 QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
                      const SurfaceProjector& project, RefineReport* report = nullptr);
 
+/// Bit c set when corner c of @a element is flagged: the pattern that picks its template.
+template <size_t N>
+std::uint8_t flaggedCorners(const std::array<Index, N>& element, const std::vector<char>& flags)
+{
+    std::uint8_t pattern = 0;
+    for (size_t c = 0; c < N; ++c)
+        if (flags[element[c]]) pattern |= std::uint8_t(1u << c);
+    return pattern;
+}
+
 /// The 256-entry table: for each corner bit pattern (bit i = corner i of the canonical hex),
 /// the admissible superset with the fewest corners (unique, see Templates.h).
 const std::array<std::uint8_t, 256>& hexConversionTable();

@@ -294,18 +294,12 @@ std::vector<SubQuad> quadDesign(int kind)
     }
 }
 
-/// A design in the template unit.
-std::vector<SubHex> scaled(std::vector<SubHex> subs)
+/// A design (sub-hexes or sub-quads) in the template unit.
+template <typename Sub>
+std::vector<Sub> scaled(std::vector<Sub> subs)
 {
-    for (SubHex& h : subs)
-        for (auto& p : h)
-            for (auto& c : p) c = std::uint8_t(c * kPerSixth);
-    return subs;
-}
-std::vector<SubQuad> scaled(std::vector<SubQuad> subs)
-{
-    for (SubQuad& q : subs)
-        for (auto& p : q)
+    for (Sub& element : subs)
+        for (auto& p : element)
             for (auto& c : p) c = std::uint8_t(c * kPerSixth);
     return subs;
 }
