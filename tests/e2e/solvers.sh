@@ -39,3 +39,22 @@ mkdir -p "$T/adaptive"
   >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
 grep -q "refined 1 pass" "$T/log.txt" || { echo "the adaptive mesh was not refined:"; cat "$T/log.txt"; exit 1; }
 "$PY" "$SRC/tests/e2e/patch_test.py" "$T/adaptive"
+# Two refinement passes where the second reaches the first's transitions (their parents are
+# refined whole in a rerun): Gmsh reads it with positive Jacobians and CalculiX solves on it.
+vdb_tool -sphere r=1 voxel=0.05 -write "$T/fine.vdb" >/dev/null
+mkdir -p "$T/twopass"
+"$VDBMESH" -read "$T/fine.vdb" -hex level=3 err=roi roi=sphere:0.7,0,0,0.5 depth=2 \
+  -write "$T/twopass/mesh.inp" "$T/twopass/mesh.msh" >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+grep -q "refined 2 pass(es).*run again" "$T/log.txt" || { echo "no rerun in two passes:"; cat "$T/log.txt"; exit 1; }
+cat > "$T/twopass/check.geo" <<GEO
+Merge "mesh.msh";
+Plugin(AnalyseMeshQuality).JacobianDeterminant = 1;
+Plugin(AnalyseMeshQuality).DimensionOfElements = 3;
+Plugin(AnalyseMeshQuality).CreateView = 0;
+Plugin(AnalyseMeshQuality).Run;
+GEO
+minj=$(cd "$T/twopass" && gmsh -0 -nopopup check.geo 2>&1 | sed -n 's/.*minJ *= *\([-+0-9.eE]*\),.*/\1/p' | head -1)
+"$PY" -c "import sys; sys.exit(0 if '$minj' and float('$minj') > 0 else 1)" \
+  || { echo "gmsh: the two-pass mesh has minJ=$minj"; exit 1; }
+echo "gmsh reads the two-pass mesh: minJ=$minj"
+"$PY" "$SRC/tests/e2e/patch_test.py" "$T/twopass"
