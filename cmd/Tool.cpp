@@ -488,7 +488,9 @@ void Tool::doSmooth(const ParsedAction& a)
     SmoothOptions o;
     o.iterations = a.getInt("iterations");
     o.targetCondition = a.getDouble("target");
+    o.worstPatches = a.getInt("patches");
     if (o.iterations < 0) throw UsageError("-smooth: iterations= must be 0 or more");
+    if (o.worstPatches < 0) throw UsageError("-smooth: patches= must be 0 or more");
     if (!(o.targetCondition >= 1.0)) throw UsageError("-smooth: target= must be at least 1 (the ideal condition number)");
     const bool buffer = a.getBool("buffer");
     if (mDry) return;

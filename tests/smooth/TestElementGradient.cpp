@@ -143,3 +143,53 @@ TEST(ElementGradient, EveryMovingPointAddsAtLeastOneToTheShapeEnergy)
     }
     EXPECT_GT(inverted, 50); // the strong distortions do invert
 }
+
+// The whole hex's energy gradient (HexModel::energyAndGradient, which the patch descent of
+// WorstPatches.h follows) equals central differences of the energy at all 9 points, per corner.
+TEST(ElementGradient, WholeHexGradientMatchesDifferences)
+{
+    std::mt19937 generator(11);
+    auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
+    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
+    const std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    ScoreParams p;
+    p.mode = Mode::Worst;
+    p.sharpness = 30.0;
+    p.conditionScale = 1.4;
+    auto energyAt = [&](const Vec3* x) {
+        LocalEval ev;
+        bool inverted = false;
+        model.scorePoints(x, 0xFFu, true, p, ev, inverted);
+        return ev.energy;
+    };
+    int compared = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+        Vec3 x[8];
+        for (int i = 0; i < 8; ++i) {
+            x[i] = kUnitCube[i];
+            for (int a = 0; a < 3; ++a) x[i][a] += 0.25 * uniform();
+        }
+        Vec3 g[8];
+        LocalEval ev;
+        bool inverted = false;
+        model.energyAndGradient(x, p, ev, inverted, g);
+        if (inverted) continue;
+        EXPECT_DOUBLE_EQ(ev.energy, energyAt(x));
+        for (int m = 0; m < 8; ++m) {
+            Vec3 central;
+            for (int a = 0; a < 3; ++a) {
+                Vec3 hi[8], lo[8];
+                std::copy(x, x + 8, hi);
+                std::copy(x, x + 8, lo);
+                hi[m][a] += 1e-6;
+                lo[m][a] -= 1e-6;
+                central[a] = (energyAt(hi) - energyAt(lo)) / 2e-6;
+            }
+            const double scale = std::max(central.length(), 1e-9);
+            EXPECT_LT((g[m] - central).length(), 1e-4 * scale) << "trial " << trial << " corner " << m;
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, 200);
+}

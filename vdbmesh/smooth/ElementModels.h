@@ -215,6 +215,33 @@ struct HexModel {
         return g;
     }
 
+    /// The energy of hex @a x at all 9 Verdict points (scorePoints, into @a ev) and its gradient
+    /// @a g with respect to each of the 8 corners: each point's axis derivatives spread onto the
+    /// corners its axes are made of. The patch descent (WorstPatches.h) moves many corners at once.
+    [[gnu::flatten]] void energyAndGradient(const Vec3* x, const ScoreParams& p, LocalEval& ev, bool& inverted,
+                                            Vec3 g[8]) const
+    {
+        std::array<Vec3, 3> axes;
+        CornerEdges edges;
+        scorePoints(x, 0xFFu, true, p, ev, inverted, &axes, &edges);
+        for (int i = 0; i < 8; ++i) g[i] = Vec3(0.0);
+        Vec3 d[3];
+        hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
+        for (int i = 0; i < 8; ++i) {
+            const bool far[3] = {i == 1 || i == 2 || i == 5 || i == 6, i == 2 || i == 3 || i == 6 || i == 7, i >= 4};
+            for (int k = 0; k < 3; ++k) g[i] += far[k] ? d[k] : -d[k];
+        }
+        for (int i = 0; i < 8; ++i) {
+            const auto& e = edges[i];
+            hexPointEnergyGradient(e[0], e[1], e[2], 1.0, true, p, 0x7u, d);
+            const auto& n = kHexCornerNeighbours[i];
+            for (int k = 0; k < 3; ++k) {
+                g[n[k]] += d[k];
+                g[i] -= d[k];
+            }
+        }
+    }
+
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
     {
         return vertexNormal(v, vertexQuads, *boundary, points, n);

@@ -154,6 +154,11 @@ public:
 
     size_t colours() const { return mClasses.size(); }
 
+    /// How each vertex moves (as classified) and the elements around each vertex.
+    const std::vector<Kind>& kinds() const { return mStrict; }
+    const Adjacency& incident() const { return mIncident; }
+    const std::vector<int>& tags() const { return mTag; }
+
     /// Where optimize() adds the seconds of its phases (may be null).
     void setTimes(StageTimes* times) { mTimes = times; }
 

@@ -9,6 +9,7 @@
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/quality/Quality.h"
 #include "vdbmesh/smooth/ElementModels.h"
+#include "vdbmesh/smooth/WorstPatches.h"
 
 #include <sstream>
 
@@ -99,6 +100,25 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
             if (resettled)
                 r.notes.push_back("optimization: " + std::to_string(resettled) +
                                   " boundary vertices moved (toward) onto their surface at the end");
+        }
+        if (options.worstPatches > 0 && options.worstPasses > 0) {
+            // Last, where one vertex at a time stalled: the vertices around the worst element
+            // move together (WorstPatches.h), never past the condition target or the mesh's worst.
+            StageClock patchClock(&r.times);
+            PatchOptions patchOptions;
+            patchOptions.maxPatches = options.worstPatches;
+            patchOptions.sharpness = options.sharpness;
+            const PatchReport patches = improveWorstPatches(
+                model, improver.incident(), improver.kinds(), improver.tags(),
+                options.moveBoundary ? project : SurfaceProjector(), mesh.points,
+                options.targetCondition, patchOptions);
+            patchClock.mark("worst patches");
+            if (patches.worstAfter > patches.worstBefore)
+                r.notes.push_back("optimization: " + std::to_string(patches.kept) + " of " +
+                                  std::to_string(patches.tried) +
+                                  " patches around the worst element, their vertices moved together, lifted the "
+                                  "worst scaled Jacobian " +
+                                  std::to_string(patches.worstBefore) + " -> " + std::to_string(patches.worstAfter));
         }
         r.tethered = improver.tethered();
         if (r.tethered)

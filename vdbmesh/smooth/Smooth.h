@@ -158,6 +158,10 @@ struct SmoothOptions {
     /// default until the MRI scan's quads showed 2 better: min scaled Jacobian 0.234 -> 0.302,
     /// the hexes 0.300 -> 0.303, with the same mean distance to the surface.)
     double surfaceTether = 2.0;
+    /// Last, the vertices around the worst element (interior ones, and those on their surface)
+    /// move together, in at most this many patches (see WorstPatches.h): where the worst
+    /// element's corners are tied with its neighbours', no move of one vertex lifts it. 0: none.
+    int worstPatches = 24;
 };
 
 struct SmoothReport {

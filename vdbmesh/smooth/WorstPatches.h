@@ -1,0 +1,392 @@
+/// @file WorstPatches.h
+/// @brief The smoother's last phase: the vertices around the mesh's worst element move
+/// together. Moving one vertex at a time stalls where the worst element's corners are tied with
+/// its neighbours' (every single move lowers one of them). A joint descent of the worst-first
+/// energy over the patch (L-BFGS; interior vertices anywhere, boundary ones in their tangent
+/// plane and back onto their surface) lifts them together. A patch's move is kept only if its
+/// worst scaled Jacobian rises, none of its elements inverts and no condition number passes the
+/// ceiling, so the mesh's worst never drops. Serial, in a fixed order: the result does not
+/// depend on the thread count. Hexes and quads alike. Internal to vdbmesh/smooth.
+#pragma once
+
+#include "vdbmesh/core/SurfaceProjector.h"
+#include "vdbmesh/smooth/LocalImprover.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <unordered_map>
+#include <vector>
+
+namespace vdbmesh {
+namespace smooth {
+namespace internal {
+
+/// A surface vertex counts as on its surface within this part of its mean edge length.
+constexpr double kOnSurface = 1e-3;
+/// How a patch vertex moves, where it has no surface tag to be projected onto: anywhere (an
+/// interior vertex), or in its tangent plane only (a boundary vertex the tether let off its
+/// surface, which keeps its offset: projecting it would undo what the tether rounds gained).
+constexpr int kMovesFreely = -1;
+constexpr int kMovesTangentially = -2;
+
+struct PatchOptions {
+    int maxPatches = 24;     ///< patches moved (kept or not) at most
+    int maxIterations = 200; ///< L-BFGS iterations per patch
+    int rings = 2;           ///< the widest neighbourhood of the worst element tried
+    double sharpness = 30.0; ///< the worst-first energy's exp(-sharpness q)
+    /// A corner's condition number kappa weighs as a scaled Jacobian of conditionScale / kappa:
+    /// at the condition target 3, 0.47, about what adaptive transitions reach, so a patch lifts
+    /// its worst scaled Jacobian without trading condition numbers above the target for it.
+    /// The worst-first passes' 1.8 (0.6 x 3) let the ceiling stop most patches (adaptive torus
+    /// 0.324, condition 3.48); 1.2 / 1.4 / 1.6 gave 0.413 / 0.422 / 0.425 at condition 3.00 /
+    /// 3.02 / 3.31 there, and 0.490 / 0.523 / 0.536 at 3.00 / 2.89 / 2.99 on the ROI sphere.
+    double conditionScale = 1.4;
+};
+
+struct PatchReport {
+    int tried = 0, kept = 0;
+    double worstBefore = 0, worstAfter = 0;
+};
+
+/// Quality of a set of elements: the worst Verdict point's scaled Jacobian, the worst corner's
+/// condition number, the inverted count and the energy.
+template <typename Model, typename PointAt>
+LocalEval evaluateElements(const Model& model, const std::vector<Index>& elements, const PointAt& at,
+                           const ScoreParams& params)
+{
+    LocalEval all;
+    for (Index e : elements) model.score(e, at, params, all);
+    return all;
+}
+
+/// One patch: its free vertices, the elements around them, and the descent over their positions.
+template <typename Model>
+class Patch {
+public:
+    /// @param surface   per patch vertex: the surface it slides on (its tag), kMovesFreely or
+    ///                  kMovesTangentially
+    /// @param incident  vertex -> elements (the patch's vertices' all lie in @a elements)
+    /// @param size      the patch's mean edge length (the difference step of models without
+    ///                  exact gradients is a millionth of it)
+    Patch(const Model& model, std::vector<Vec3>& points, std::vector<Index> vertices, std::vector<int> surface,
+          std::vector<Index> elements, const Adjacency& incident, double size, const SurfaceProjector& project)
+        : mModel(model), mPoints(points), mVertices(std::move(vertices)), mSurface(std::move(surface)),
+          mElements(std::move(elements)), mIncident(incident), mSize(size), mProject(project)
+    {
+        for (size_t i = 0; i < mVertices.size(); ++i) mLocal.emplace(mVertices[i], int(i));
+    }
+
+    /// The patch's energy and its gradient (per patch vertex) at the current points: exact
+    /// (hexes, Model::energyAndGradient) or by central differences over each vertex's elements.
+    /// @a inverted counts the inverted elements (a quad folded over its reference normal is
+    /// one, which its energy does not show).
+    double energy(const ScoreParams& params, std::vector<Vec3>* gradient, int* inverted = nullptr) const
+    {
+        if (inverted) *inverted = 0;
+        if (gradient) gradient->assign(mVertices.size(), Vec3(0.0));
+        auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
+        double total = 0;
+        constexpr int kCorners = Model::kCorners;
+        for (Index e : mElements) {
+            LocalEval ev;
+            if constexpr (Model::kExactGradient) {
+                const auto& element = mModel.elements()[e];
+                Vec3 x[kCorners], g[kCorners];
+                mModel.pointsOf(e, at, x);
+                bool folded = false;
+                mModel.energyAndGradient(x, params, ev, folded, g);
+                ev.inverted += folded;
+                if (gradient)
+                    for (int c = 0; c < kCorners; ++c) {
+                        const auto it = mLocal.find(element[c]);
+                        if (it != mLocal.end()) (*gradient)[it->second] += g[c];
+                    }
+            } else {
+                mModel.score(e, at, params, ev);
+            }
+            total += ev.energy;
+            if (inverted) *inverted += ev.inverted > 0;
+        }
+        if constexpr (!Model::kExactGradient) {
+            if (gradient) {
+                const double h = 1e-6 * mSize;
+                for (size_t i = 0; i < mVertices.size(); ++i) {
+                    const Index v = mVertices[i];
+                    const Vec3 x = mPoints[v];
+                    for (int k = 0; k < 3; ++k) {
+                        double side[2];
+                        for (int s = 0; s < 2; ++s) {
+                            Vec3 y = x;
+                            y[k] += s ? -h : h;
+                            mPoints[v] = y;
+                            LocalEval ev;
+                            for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
+                                mModel.score(*e, at, params, ev);
+                            side[s] = ev.energy;
+                        }
+                        (*gradient)[i][k] = (side[0] - side[1]) / (2.0 * h);
+                    }
+                    mPoints[v] = x;
+                }
+            }
+        }
+        return total;
+    }
+
+    /// L-BFGS on the patch's energy from the current points, with an Armijo backtracking line
+    /// search; the first step moves the farthest vertex by a tenth of @a size. A surface vertex
+    /// moves in its tangent plane and is projected onto its surface (gradient and direction
+    /// without their normal parts): the quasi-Newton model is then approximate, which the line
+    /// search absorbs. Leaves the points at the last accepted iterate.
+    void descend(const ScoreParams& params, double size, int maxIterations)
+    {
+        constexpr int kHistory = 8;
+        constexpr double kArmijo = 1e-4;
+        const size_t n = mVertices.size();
+        std::vector<Vec3> g, trialGradient, direction(n), start(n);
+        int inverted = 0;
+        double f = energy(params, &g, &inverted);
+        tangential(g);
+        std::deque<std::vector<Vec3>> ss, ys;
+        std::deque<double> rhos;
+        for (int iteration = 0; iteration < maxIterations; ++iteration) {
+            // Two-loop recursion: direction = -H g.
+            for (size_t i = 0; i < n; ++i) direction[i] = -g[i];
+            std::vector<double> alphas(ss.size());
+            for (size_t k = ss.size(); k-- > 0;) {
+                alphas[k] = rhos[k] * dot(ss[k], direction);
+                axpy(-alphas[k], ys[k], direction);
+            }
+            double step = 1.0;
+            if (ss.empty()) {
+                double longest = 0;
+                for (const Vec3& d : direction) longest = std::max(longest, d.length());
+                if (!(longest > 0)) return;
+                step = 0.1 * size / longest;
+            } else {
+                const double gamma = dot(ss.back(), ys.back()) / dot(ys.back(), ys.back());
+                for (Vec3& d : direction) d *= gamma;
+                for (size_t k = 0; k < ss.size(); ++k) {
+                    const double beta = rhos[k] * dot(ys[k], direction);
+                    axpy(alphas[k] - beta, ss[k], direction);
+                }
+            }
+            tangential(direction);
+            const double slope = dot(g, direction);
+            if (!(slope < 0)) return;
+            for (size_t i = 0; i < n; ++i) start[i] = mPoints[mVertices[i]];
+            double trial = f;
+            bool accepted = false;
+            for (int halving = 0; halving < 40; ++halving, step *= 0.5) {
+                for (size_t i = 0; i < n; ++i) {
+                    const Vec3 y = start[i] + direction[i] * step;
+                    mPoints[mVertices[i]] = mSurface[i] >= 0 ? mProject(y, mSurface[i]) : y;
+                }
+                int trialInverted = 0;
+                trial = energy(params, &trialGradient, &trialInverted);
+                if (trialInverted <= inverted && trial <= f + kArmijo * step * slope) {
+                    accepted = true;
+                    break;
+                }
+            }
+            if (!accepted) {
+                for (size_t i = 0; i < n; ++i) mPoints[mVertices[i]] = start[i];
+                return;
+            }
+            tangential(trialGradient);
+            std::vector<Vec3> s(n), y(n);
+            for (size_t i = 0; i < n; ++i) {
+                s[i] = mPoints[mVertices[i]] - start[i];
+                y[i] = trialGradient[i] - g[i];
+            }
+            const double sy = dot(s, y);
+            const double drop = f - trial;
+            f = trial;
+            g.swap(trialGradient);
+            if (drop <= 1e-12 * std::abs(f)) return;
+            if (sy > 1e-300) {
+                ss.push_back(std::move(s));
+                ys.push_back(std::move(y));
+                rhos.push_back(1.0 / sy);
+                if (ss.size() > kHistory) {
+                    ss.pop_front();
+                    ys.pop_front();
+                    rhos.pop_front();
+                }
+            }
+        }
+    }
+
+    std::vector<Vec3> save() const
+    {
+        std::vector<Vec3> saved;
+        saved.reserve(mVertices.size());
+        for (Index v : mVertices) saved.push_back(mPoints[v]);
+        return saved;
+    }
+
+    void restore(const std::vector<Vec3>& saved)
+    {
+        for (size_t i = 0; i < mVertices.size(); ++i) mPoints[mVertices[i]] = saved[i];
+    }
+
+private:
+    /// Removes the normal parts of @a d at the surface vertices (their current normals).
+    void tangential(std::vector<Vec3>& d) const
+    {
+        for (size_t i = 0; i < mVertices.size(); ++i) {
+            if (mSurface[i] == kMovesFreely) continue;
+            Vec3 normal;
+            if (mModel.surfaceNormal(mVertices[i], mPoints, normal))
+                d[i] -= normal * d[i].dot(normal);
+            else
+                d[i] = Vec3(0.0);
+        }
+    }
+
+    static double dot(const std::vector<Vec3>& a, const std::vector<Vec3>& b)
+    {
+        double sum = 0;
+        for (size_t i = 0; i < a.size(); ++i) sum += a[i].dot(b[i]);
+        return sum;
+    }
+    static void axpy(double alpha, const std::vector<Vec3>& x, std::vector<Vec3>& y)
+    {
+        for (size_t i = 0; i < x.size(); ++i) y[i] += x[i] * alpha;
+    }
+
+    const Model& mModel;
+    std::vector<Vec3>& mPoints;
+    std::vector<Index> mVertices;
+    std::vector<int> mSurface;
+    std::vector<Index> mElements;
+    const Adjacency& mIncident;
+    double mSize;
+    const SurfaceProjector& mProject;
+    std::unordered_map<Index, int> mLocal;
+};
+
+/// Lifts the mesh's worst element by patches: the free vertices (Kind::Free), and with a
+/// projector those sliding on a surface (Kind::Surface, surface @a tag; those off it only in
+/// their tangent plane), within 1, then up to PatchOptions::rings, rings of vertices of the
+/// worst element descend the worst-first energy together; the move stays only if the patch's worst scaled Jacobian rises by at least
+/// @a gain, nothing inverts and no condition number passes the ceiling: @a conditionTarget
+/// or, if higher, the mesh's worst at the start (or the patch's own worst). Stops when the
+/// worst element's widest patch gains nothing (the mesh's worst can then not rise) or after
+/// PatchOptions::maxPatches patches.
+template <typename Model>
+PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, const std::vector<Kind>& kind,
+                                const std::vector<int>& tag, const SurfaceProjector& project,
+                                std::vector<Vec3>& points, double conditionTarget, const PatchOptions& options,
+                                double gain = 1e-4)
+{
+    const auto& elements = model.elements();
+    if (elements.empty()) return PatchReport{};
+    auto at = [&](Index u) -> const Vec3& { return points[u]; };
+    std::vector<double> scaled(elements.size()), condition(elements.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, elements.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t e = r.begin(); e != r.end(); ++e) {
+            LocalEval ev;
+            model.score(e, at, ScoreParams{}, ev);
+            scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
+            condition[e] = ev.maxCondition;
+        }
+    });
+    // The ceiling: the target, or the mesh's worst condition number if that is above it.
+    conditionTarget = std::max(conditionTarget, *std::max_element(condition.begin(), condition.end()));
+    PatchReport report;
+    auto worstElement = [&]() { return size_t(std::min_element(scaled.begin(), scaled.end()) - scaled.begin()); };
+    report.worstBefore = report.worstAfter = scaled[worstElement()];
+    ScoreParams params;
+    params.mode = Mode::Worst;
+    params.sharpness = options.sharpness;
+    params.conditionScale = options.conditionScale;
+    std::vector<char> seen(points.size(), 0);
+    auto onSurface = [&](Index v) {
+        if (!project || tag[v] < 0) return false;
+        double edge = 0;
+        int count = 0;
+        for (const Index* e = incident.begin(v); e != incident.end(v); ++e) {
+            const auto& h = elements[*e];
+            for (int c = 0; c < int(h.size()); ++c)
+                if (h[c] == v) {
+                    edge += (points[h[(c + 1) % h.size()]] - points[v]).length();
+                    ++count;
+                }
+        }
+        return count > 0 && (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * edge / count;
+    };
+    while (report.tried < options.maxPatches) {
+        const size_t worst = worstElement();
+        bool lifted = false;
+        for (int rings = 1; rings <= options.rings && !lifted && report.tried < options.maxPatches; ++rings) {
+            // The vertices within `rings` element rings of the worst element.
+            std::vector<Index> hood(elements[worst].begin(), elements[worst].end());
+            for (Index v : hood) seen[v] = 1;
+            for (int ring = 0; ring < rings; ++ring) {
+                const size_t count = hood.size();
+                for (size_t i = 0; i < count; ++i)
+                    for (const Index* e = incident.begin(hood[i]); e != incident.end(hood[i]); ++e)
+                        for (Index u : elements[*e])
+                            if (!seen[u]) {
+                                seen[u] = 1;
+                                hood.push_back(u);
+                            }
+            }
+            for (Index v : hood) seen[v] = 0;
+            std::vector<Index> free;
+            for (Index v : hood)
+                if (kind[v] == Kind::Free || (kind[v] == Kind::Surface && project && tag[v] >= 0)) free.push_back(v);
+            // A patch that cannot move the worst element cannot lift it.
+            const auto& corners = elements[worst];
+            if (std::none_of(corners.begin(), corners.end(),
+                             [&](Index v) { return std::find(free.begin(), free.end(), v) != free.end(); }))
+                break;
+            std::sort(free.begin(), free.end());
+            std::vector<int> surface;
+            for (Index v : free)
+                surface.push_back(kind[v] == Kind::Free ? kMovesFreely : onSurface(v) ? tag[v] : kMovesTangentially);
+            std::vector<Index> around;
+            for (Index v : free) around.insert(around.end(), incident.begin(v), incident.end(v));
+            std::sort(around.begin(), around.end());
+            around.erase(std::unique(around.begin(), around.end()), around.end());
+
+            const LocalEval before = evaluateElements(model, around, at, ScoreParams{});
+            double size = 0;
+            for (Index e : around) {
+                const auto& h = elements[e];
+                size += (points[h[0]] - points[h[1]]).length();
+            }
+            size /= double(around.size());
+
+            Patch<Model> patch(model, points, free, std::move(surface), around, incident, size, project);
+            const std::vector<Vec3> saved = patch.save();
+            patch.descend(params, size, options.maxIterations);
+            ++report.tried;
+            const LocalEval after = evaluateElements(model, around, at, ScoreParams{});
+            const double ceiling = std::max(conditionTarget, before.maxCondition);
+            const bool better = after.minScaled > before.minScaled + gain && after.maxCondition <= ceiling;
+            if (after.inverted == 0 && better) {
+                ++report.kept;
+                lifted = true;
+                for (Index e : around) {
+                    LocalEval ev;
+                    model.score(e, at, ScoreParams{}, ev);
+                    scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
+                }
+            } else {
+                patch.restore(saved);
+            }
+        }
+        if (!lifted) break;
+    }
+    report.worstAfter = scaled[worstElement()];
+    return report;
+}
+
+} // namespace internal
+} // namespace smooth
+} // namespace vdbmesh
