@@ -13,6 +13,15 @@ using namespace vdbmesh::smooth::internal;
 
 namespace {
 
+/// One hex on nodes 0-7 and its model (not copyable: the model points at the lists).
+struct OneHex {
+    std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
+    std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    OneHex() = default;
+    OneHex(const OneHex&) = delete;
+};
+
 const Vec3 kUnitCube[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
 
 /// The energy of the hex's points that move with corner @a m, with corner m at @a y.
@@ -34,9 +43,8 @@ struct Counts {
 /// corners where the energy has a kink within the difference step are skipped (counted apart).
 Counts compareGradients(const std::vector<Vec3>& points, Mode mode, double size)
 {
-    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
-    const std::vector<Quad> none;
-    HexModel model{&hexes, &none, {}};
+    const OneHex one;
+    const HexModel& model = one.model;
     ScoreParams p;
     p.mode = mode;
     p.size = size;
@@ -103,9 +111,8 @@ TEST(ElementGradient, CubeCornersAreStationaryForShape)
 {
     // The unit cube minimizes every condition number: no corner's shape energy has a slope.
     const std::vector<Vec3> points(kUnitCube, kUnitCube + 8);
-    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
-    const std::vector<Quad> none;
-    HexModel model{&hexes, &none, {}};
+    const OneHex one;
+    const HexModel& model = one.model;
     ScoreParams p;
     p.mode = Mode::Shape;
     auto at = [&](Index u) -> const Vec3& { return points[u]; };
@@ -119,9 +126,8 @@ TEST(ElementGradient, EveryMovingPointAddsAtLeastOneToTheShapeEnergy)
     // kInvertedEnergy), reaches the energy to beat: that floor must hold for any hex, inverted too.
     std::mt19937 generator(11);
     auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
-    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
-    const std::vector<Quad> none;
-    HexModel model{&hexes, &none, {}};
+    const OneHex one;
+    const HexModel& model = one.model;
     ScoreParams p;
     p.mode = Mode::Shape;
     int inverted = 0;
@@ -150,9 +156,8 @@ TEST(ElementGradient, WholeHexGradientMatchesDifferences)
 {
     std::mt19937 generator(11);
     auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
-    const std::vector<Hex> hexes{Hex{0, 1, 2, 3, 4, 5, 6, 7}};
-    const std::vector<Quad> none;
-    HexModel model{&hexes, &none, {}};
+    const OneHex one;
+    const HexModel& model = one.model;
     ScoreParams p;
     p.mode = Mode::Worst;
     p.sharpness = 30.0;
