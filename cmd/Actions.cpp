@@ -126,7 +126,7 @@ std::vector<ActionSpec> makeActions()
           opt("buffer", T::Bool, "1", "hex meshes: insert a boundary buffer layer first (pillowing)"),
           opt("iterations", T::Int, "100", "shape-optimization passes at most"),
           opt("target", T::Double, "3", "condition number to aim under"),
-          opt("patches", T::Int, "24",
+          opt("patches", T::Int, "100",
               "patches of vertices around the worst element moved together at the end")},
          ""},
         {{"quality"}, "Print element quality and store per-element metrics on the mesh",

@@ -161,7 +161,7 @@ struct SmoothOptions {
     /// Last, the vertices around the worst element (interior ones, and those on their surface)
     /// move together, in at most this many patches (see WorstPatches.h): where the worst
     /// element's corners are tied with its neighbours', no move of one vertex lifts it. 0: none.
-    int worstPatches = 24;
+    int worstPatches = 100;
 };
 
 struct SmoothReport {

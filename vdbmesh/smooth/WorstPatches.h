@@ -32,10 +32,20 @@ constexpr double kOnSurface = 1e-3;
 constexpr int kMovesFreely = -1;
 constexpr int kMovesTangentially = -2;
 
+/// A patch of r rings descends an energy of sharpness PatchOptions::sharpness times
+/// max(1, r / kSharperRings): a wide patch holds many elements near its worst, whose sum of
+/// exponentials a soft minimum of the usual sharpness follows too loosely (the ROI sphere's
+/// 8-ring patches: 0.562 at sharpness 30, 0.581 at 60, 0.589 at 100, 200 iterations each).
+constexpr double kSharperRings = 2.5;
 struct PatchOptions {
-    int maxPatches = 24;     ///< patches moved (kept or not) at most
-    int maxIterations = 200; ///< L-BFGS iterations per patch
-    int rings = 2;           ///< the widest neighbourhood of the worst element tried
+    int maxPatches = 100;    ///< patches moved (kept or not) at most
+    /// L-BFGS iterations per patch: 50 gives most of what 200 do for a quarter of the time
+    /// (100 patches of up to 8 rings: adaptive torus 0.555 / 0.557 in 1.0 / 5.3 s, ROI sphere
+    /// 0.550 / 0.562 in 1.7 / 10.9 s).
+    int maxIterations = 50;
+    /// The widest neighbourhood of the worst element tried, in element rings: 1, 2, 4, ... up
+    /// to this, each only when the one before gained nothing.
+    int rings = 8;
     double sharpness = 30.0; ///< the worst-first energy's exp(-sharpness q)
     /// A corner's condition number kappa weighs as a scaled Jacobian of conditionScale / kappa:
     /// at the condition target 3, 0.47, about what adaptive transitions reach, so a patch lifts
@@ -76,42 +86,66 @@ public:
         : mModel(model), mPoints(points), mVertices(std::move(vertices)), mSurface(std::move(surface)),
           mElements(std::move(elements)), mIncident(incident), mSize(size), mProject(project)
     {
-        for (size_t i = 0; i < mVertices.size(); ++i) mLocal.emplace(mVertices[i], int(i));
+        std::unordered_map<Index, int> local;
+        for (size_t i = 0; i < mVertices.size(); ++i) local.emplace(mVertices[i], int(i));
+        mCornerLocal.resize(mElements.size() * kCorners);
+        for (size_t i = 0; i < mElements.size(); ++i) {
+            const auto& element = mModel.elements()[mElements[i]];
+            for (int c = 0; c < kCorners; ++c) {
+                const auto it = local.find(element[c]);
+                mCornerLocal[i * kCorners + c] = it == local.end() ? -1 : it->second;
+            }
+        }
     }
 
     /// The patch's energy and its gradient (per patch vertex) at the current points: exact
     /// (hexes, Model::energyAndGradient) or by central differences over each vertex's elements.
     /// @a inverted counts the inverted elements (a quad folded over its reference normal is
-    /// one, which its energy does not show).
-    double energy(const ScoreParams& params, std::vector<Vec3>* gradient, int* inverted = nullptr) const
+    /// one, which its energy does not show). The elements are scored in parallel and summed in
+    /// their order, so the sums do not depend on the thread count.
+    double energy(const ScoreParams& params, std::vector<Vec3>* gradient, int* inverted = nullptr)
     {
-        if (inverted) *inverted = 0;
-        if (gradient) gradient->assign(mVertices.size(), Vec3(0.0));
-        auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
-        double total = 0;
-        constexpr int kCorners = Model::kCorners;
-        for (Index e : mElements) {
-            LocalEval ev;
-            if constexpr (Model::kExactGradient) {
-                const auto& element = mModel.elements()[e];
-                Vec3 x[kCorners], g[kCorners];
-                mModel.pointsOf(e, at, x);
-                bool folded = false;
-                mModel.energyAndGradient(x, params, ev, folded, g);
-                ev.inverted += folded;
-                if (gradient)
-                    for (int c = 0; c < kCorners; ++c) {
-                        const auto it = mLocal.find(element[c]);
-                        if (it != mLocal.end()) (*gradient)[it->second] += g[c];
-                    }
-            } else {
-                mModel.score(e, at, params, ev);
+        const size_t count = mElements.size();
+        mEnergies.resize(count);
+        mInverted.resize(count);
+        if (gradient) mGradients.resize(count * kCorners);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16), [&](const tbb::blocked_range<size_t>& r) {
+            auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
+            for (size_t i = r.begin(); i != r.end(); ++i) {
+                LocalEval ev;
+                if constexpr (Model::kExactGradient) {
+                    Vec3 x[kCorners];
+                    mModel.pointsOf(mElements[i], at, x);
+                    bool folded = false;
+                    Vec3 unused[kCorners];
+                    Vec3* g = gradient ? &mGradients[i * kCorners] : unused;
+                    mModel.energyAndGradient(x, params, ev, folded, g);
+                    ev.inverted += folded;
+                } else {
+                    mModel.score(mElements[i], at, params, ev);
+                }
+                mEnergies[i] = ev.energy;
+                mInverted[i] = ev.inverted > 0;
             }
-            total += ev.energy;
-            if (inverted) *inverted += ev.inverted > 0;
+        });
+        if (gradient) gradient->assign(mVertices.size(), Vec3(0.0));
+        double total = 0;
+        int folded = 0;
+        for (size_t i = 0; i < count; ++i) {
+            total += mEnergies[i];
+            folded += mInverted[i];
+            if constexpr (Model::kExactGradient) {
+                if (!gradient) continue;
+                for (int c = 0; c < kCorners; ++c) {
+                    const int k = mCornerLocal[i * kCorners + c];
+                    if (k >= 0) (*gradient)[k] += mGradients[i * kCorners + c];
+                }
+            }
         }
+        if (inverted) *inverted = folded;
         if constexpr (!Model::kExactGradient) {
             if (gradient) {
+                auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
                 const double h = 1e-6 * mSize;
                 for (size_t i = 0; i < mVertices.size(); ++i) {
                     const Index v = mVertices[i];
@@ -266,17 +300,22 @@ private:
     const Adjacency& mIncident;
     double mSize;
     const SurfaceProjector& mProject;
-    std::unordered_map<Index, int> mLocal;
+    static constexpr int kCorners = Model::kCorners;
+    std::vector<int> mCornerLocal; ///< per element and corner: its patch vertex, or -1
+    std::vector<double> mEnergies; ///< per element, at the last energy()
+    std::vector<char> mInverted;
+    std::vector<Vec3> mGradients;  ///< per element and corner
 };
 
-/// Lifts the mesh's worst element by patches: the free vertices (Kind::Free), and with a
-/// projector those sliding on a surface (Kind::Surface, surface @a tag; those off it only in
-/// their tangent plane), within 1, then up to PatchOptions::rings, rings of vertices of the
-/// worst element descend the worst-first energy together; the move stays only if the patch's worst scaled Jacobian rises by at least
-/// @a gain, nothing inverts and no condition number passes the ceiling: @a conditionTarget
-/// or, if higher, the mesh's worst at the start (or the patch's own worst). Stops when the
-/// worst element's widest patch gains nothing (the mesh's worst can then not rise) or after
-/// PatchOptions::maxPatches patches.
+/// Lifts the mesh's worst element by patches: the free vertices (Kind::Free) and, with a
+/// projector, those sliding on a surface (Kind::Surface, surface @a tag; those off it only in
+/// their tangent plane) within 1, 2, 4, ... up to PatchOptions::rings element rings of the
+/// worst element descend the worst-first energy together, a wider patch only where the
+/// narrower one gained nothing. A move stays only if the patch's worst scaled Jacobian rises by
+/// at least @a gain, nothing inverts and no condition number passes the ceiling:
+/// @a conditionTarget or, if higher, the mesh's worst at the start (or the patch's own worst).
+/// Stops when the worst element's widest patch gains nothing (the mesh's worst can then not
+/// rise) or after PatchOptions::maxPatches patches.
 template <typename Model>
 PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, const std::vector<Kind>& kind,
                                 const std::vector<int>& tag, const SurfaceProjector& project,
@@ -322,7 +361,7 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
     while (report.tried < options.maxPatches) {
         const size_t worst = worstElement();
         bool lifted = false;
-        for (int rings = 1; rings <= options.rings && !lifted && report.tried < options.maxPatches; ++rings) {
+        for (int rings = 1; rings <= options.rings && !lifted && report.tried < options.maxPatches; rings *= 2) {
             // The vertices within `rings` element rings of the worst element.
             std::vector<Index> hood(elements[worst].begin(), elements[worst].end());
             for (Index v : hood) seen[v] = 1;
@@ -364,7 +403,9 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
 
             Patch<Model> patch(model, points, free, std::move(surface), around, incident, size, project);
             const std::vector<Vec3> saved = patch.save();
-            patch.descend(params, size, options.maxIterations);
+            ScoreParams sharper = params;
+            sharper.sharpness = params.sharpness * std::max(1.0, rings / kSharperRings);
+            patch.descend(sharper, size, options.maxIterations);
             ++report.tried;
             const LocalEval after = evaluateElements(model, around, at, ScoreParams{});
             const double ceiling = std::max(conditionTarget, before.maxCondition);
