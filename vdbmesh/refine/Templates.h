@@ -42,9 +42,11 @@
 /// faces), the 14 boundary quads of those faces need 11 hexes at least, and 11 only as 3 cubes
 /// along the edge (each holding its two small quads) and 8 "wing" hexes, one on each remaining
 /// quad of those faces. (Not covered: a strongly bent hex holding a quad of each face as two
-/// opposite faces. We found no valid template of that kind, and do not claim there is none.) A cube's two far corners
-/// (i, 1, 1) lie off the cube's faces (else a cube would hold a vertex twice or two coplanar
-/// faces): 2 interior points. The wing hexes on the middle quads of the faces, over
+/// opposite faces. We found no valid template of that kind, and do not claim there is none:
+/// scripts/template_counts searches every set of at most 3 interior points on the sixths of
+/// the cell, for meshes of any number of hexes, and finds none; off that lattice it is open.)
+/// A cube's two far corners (i, 1, 1) lie off the cube's faces (else a cube would hold a vertex
+/// twice or two coplanar faces): 2 interior points. The wing hexes on the middle quads of the faces, over
 /// x in [1, 2], each share a face with the middle cube, so both have the cube's edge
 /// (1,1,1)-(2,1,1) in their top faces; no other of the 11 hexes reaches that edge, so the two
 /// top faces are one, whose other two corners are new interior points too: 4 at least.
