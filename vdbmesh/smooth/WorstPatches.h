@@ -5,8 +5,9 @@
 /// energy over the patch (L-BFGS; interior vertices anywhere, boundary ones in their tangent
 /// plane and back onto their surface) lifts them together. A patch's move is kept only if its
 /// worst scaled Jacobian rises, none of its elements inverts and no condition number passes the
-/// ceiling, so the mesh's worst never drops. Serial, in a fixed order: the result does not
-/// depend on the thread count. Hexes and quads alike. Internal to vdbmesh/smooth.
+/// ceiling, so the mesh's worst never drops. Patches run one after another in a fixed order,
+/// their elements scored in parallel and summed in order: the result does not depend on the
+/// thread count. Hexes and quads alike. Internal to vdbmesh/smooth.
 #pragma once
 
 #include "vdbmesh/core/SurfaceProjector.h"
