@@ -38,6 +38,11 @@ constexpr int kMovesTangentially = -2;
 /// exponentials a soft minimum of the usual sharpness follows too loosely (the ROI sphere's
 /// 8-ring patches: 0.562 at sharpness 30, 0.581 at 60, 0.589 at 100, 200 iterations each).
 constexpr double kSharperRings = 2.5;
+/// Where the widest patch gained nothing, it is tried once more at kLastSharper times its
+/// sharpness and kLastLonger times the iterations (ROI sphere with 100 patches: 0.550 -> 0.565,
+/// patches 1.6 -> 4.1 s; depth-2 MRI quads 0.171 -> 0.195, 1.5 -> 11.4 s).
+constexpr double kLastSharper = 2.0;
+constexpr int kLastLonger = 4;
 struct PatchOptions {
     int maxPatches = 100;    ///< patches moved (kept or not) at most
     /// L-BFGS iterations per patch: 50 gives most of what 200 do for a quarter of the time
@@ -312,7 +317,7 @@ private:
 /// projector, those sliding on a surface (Kind::Surface, surface @a tag; those off it only in
 /// their tangent plane) within 1, 2, 4, ... up to PatchOptions::rings element rings of the
 /// worst element descend the worst-first energy together, a wider patch only where the
-/// narrower one gained nothing. A move stays only if the patch's worst scaled Jacobian rises by
+/// narrower one gained nothing, and the widest once more, sharper and longer. A move stays only if the patch's worst scaled Jacobian rises by
 /// at least @a gain, nothing inverts and no condition number passes the ceiling:
 /// @a conditionTarget or, if higher, the mesh's worst at the start (or the patch's own worst).
 /// Stops when the worst element's widest patch gains nothing (the mesh's worst can then not
@@ -359,10 +364,22 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
         }
         return count > 0 && (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * edge / count;
     };
+    // Patches of 1, 2, 4, ... rings; then the widest once more, sharper and longer.
+    struct Stage {
+        int rings;
+        double sharper;
+        int iterations;
+    };
+    std::vector<Stage> stages;
+    for (int rings = 1; rings <= options.rings; rings *= 2)
+        stages.push_back({rings, std::max(1.0, rings / kSharperRings), options.maxIterations});
+    if (!stages.empty())
+        stages.push_back({stages.back().rings, stages.back().sharper * kLastSharper, options.maxIterations * kLastLonger});
     while (report.tried < options.maxPatches) {
         const size_t worst = worstElement();
         bool lifted = false;
-        for (int rings = 1; rings <= options.rings && !lifted && report.tried < options.maxPatches; rings *= 2) {
+        for (size_t stage = 0; stage < stages.size() && !lifted && report.tried < options.maxPatches; ++stage) {
+            const int rings = stages[stage].rings;
             // The vertices within `rings` element rings of the worst element.
             std::vector<Index> hood(elements[worst].begin(), elements[worst].end());
             for (Index v : hood) seen[v] = 1;
@@ -405,8 +422,8 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
             Patch<Model> patch(model, points, free, std::move(surface), around, incident, size, project);
             const std::vector<Vec3> saved = patch.save();
             ScoreParams sharper = params;
-            sharper.sharpness = params.sharpness * std::max(1.0, rings / kSharperRings);
-            patch.descend(sharper, size, options.maxIterations);
+            sharper.sharpness = params.sharpness * stages[stage].sharper;
+            patch.descend(sharper, size, stages[stage].iterations);
             ++report.tried;
             const LocalEval after = evaluateElements(model, around, at, ScoreParams{});
             const double ceiling = std::max(conditionTarget, before.maxCondition);
