@@ -26,6 +26,15 @@ constexpr std::array<unsigned, 8> kMovingCorners = [] {
     return masks;
 }();
 
+/// Per hex corner and centre axis (hexCentreAxes): whether the corner is on the axis's far face,
+/// where it counts +1 (else -1).
+constexpr std::array<std::array<bool, 3>, 8> kOnFarFace = [] {
+    std::array<std::array<bool, 3>, 8> far{};
+    for (int c = 0; c < 8; ++c)
+        far[c] = {c == 1 || c == 2 || c == 5 || c == 6, c == 2 || c == 3 || c == 6 || c == 7, c >= 4};
+    return far;
+}();
+
 /// Hexes scored at Verdict's 9 points (8 corners and the centre).
 struct HexModel {
     const std::vector<Hex>* hexes;
@@ -135,10 +144,9 @@ struct HexModel {
         Vec3 without[8];
         for (int i = 0; i < 8; ++i) without[i] = i == m ? Vec3(0.0) : x[i];
         const auto centre = hexCentreAxes(without);
-        const bool far[3] = {m == 1 || m == 2 || m == 5 || m == 6, m == 2 || m == 3 || m == 6 || m == 7, m >= 4};
         for (int k = 0; k < 3; ++k) {
             base[k] = centre[k];
-            sign[k] = far[k] ? 1.0 : -1.0;
+            sign[k] = kOnFarFace[m][k] ? 1.0 : -1.0;
         }
         out.set(first++, base, sign, false);
         const unsigned mask = kMovingCorners[m];
@@ -199,9 +207,8 @@ struct HexModel {
         Vec3 d[3];
         // The centre's axes are sums of opposite faces: corner m counts + on the far ones.
         hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
-        const bool far[3] = {m == 1 || m == 2 || m == 5 || m == 6, m == 2 || m == 3 || m == 6 || m == 7, m >= 4};
         Vec3 g(0.0);
-        for (int k = 0; k < 3; ++k) g += far[k] ? d[k] : -d[k];
+        for (int k = 0; k < 3; ++k) g += kOnFarFace[m][k] ? d[k] : -d[k];
         // Corner m moves all three of its axes; each edge neighbour, the one axis toward m.
         const auto& own = edges[m];
         hexPointEnergyGradient(own[0], own[1], own[2], 1.0, true, p, 0x7u, d);
@@ -227,10 +234,8 @@ struct HexModel {
         for (int i = 0; i < 8; ++i) g[i] = Vec3(0.0);
         Vec3 d[3];
         hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
-        for (int i = 0; i < 8; ++i) {
-            const bool far[3] = {i == 1 || i == 2 || i == 5 || i == 6, i == 2 || i == 3 || i == 6 || i == 7, i >= 4};
-            for (int k = 0; k < 3; ++k) g[i] += far[k] ? d[k] : -d[k];
-        }
+        for (int i = 0; i < 8; ++i)
+            for (int k = 0; k < 3; ++k) g[i] += kOnFarFace[i][k] ? d[k] : -d[k];
         for (int i = 0; i < 8; ++i) {
             const auto& e = edges[i];
             hexPointEnergyGradient(e[0], e[1], e[2], 1.0, true, p, 0x7u, d);

@@ -159,6 +159,14 @@ public:
     const Adjacency& incident() const { return mIncident; }
     const std::vector<int>& tags() const { return mTag; }
 
+    /// Mean length of the edges at @a v (the local size).
+    double localSize(Index v) const
+    {
+        double sum = 0;
+        for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) sum += (mPoints[*u] - mPoints[v]).length();
+        return mEdges.count(v) ? sum / double(mEdges.count(v)) : 0.0;
+    }
+
     /// Where optimize() adds the seconds of its phases (may be null).
     void setTimes(StageTimes* times) { mTimes = times; }
 
@@ -619,14 +627,6 @@ private:
 
     /// q = conditionScale / kappa weighs a condition number next to a scaled Jacobian q.
     double conditionScale() const { return mOptions.targetScaledJacobian * mOptions.targetCondition; }
-
-    /// Mean length of the edges at @a v (the local size).
-    double localSize(Index v) const
-    {
-        double sum = 0;
-        for (const Index* u = mEdges.begin(v); u != mEdges.end(v); ++u) sum += (mPoints[*u] - mPoints[v]).length();
-        return mEdges.count(v) ? sum / double(mEdges.count(v)) : 0.0;
-    }
 
     /// The elements around one vertex, with the part of their quality that does not move with it
     /// (a hex's four corners away from the vertex), scored once per vertex visit: a trial

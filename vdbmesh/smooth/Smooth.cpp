@@ -110,6 +110,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
             patchOptions.sharpness = options.sharpness;
             const PatchReport patches = improveWorstPatches(
                 model, improver.incident(), improver.kinds(), improver.tags(),
+                [&improver](Index v) { return improver.localSize(v); },
                 options.moveBoundary ? project : SurfaceProjector(), mesh.points,
                 options.targetCondition, patchOptions);
             patchClock.mark("worst patches");

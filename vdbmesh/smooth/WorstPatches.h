@@ -14,10 +14,8 @@
 #include "vdbmesh/smooth/LocalImprover.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <deque>
-#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -25,7 +23,7 @@ namespace vdbmesh {
 namespace smooth {
 namespace internal {
 
-/// A surface vertex counts as on its surface within this part of its mean edge length.
+/// A surface vertex counts as on its surface within this part of its local size.
 constexpr double kOnSurface = 1e-3;
 /// How a patch vertex moves, where it has no surface tag to be projected onto: anywhere (an
 /// interior vertex), or in its tangent plane only (a boundary vertex the tether let off its
@@ -322,23 +320,27 @@ private:
 /// @a conditionTarget or, if higher, the mesh's worst at the start (or the patch's own worst).
 /// Stops when the worst element's widest patch gains nothing (the mesh's worst can then not
 /// rise) or after PatchOptions::maxPatches patches.
-template <typename Model>
+/// @param localSize  a vertex's local size (Improver::localSize): a boundary vertex within
+///                   kOnSurface of it from its surface slides on it
+template <typename Model, typename LocalSize>
 PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, const std::vector<Kind>& kind,
-                                const std::vector<int>& tag, const SurfaceProjector& project,
+                                const std::vector<int>& tag, const LocalSize& localSize, const SurfaceProjector& project,
                                 std::vector<Vec3>& points, double conditionTarget, const PatchOptions& options,
                                 double gain = 1e-4)
 {
     const auto& elements = model.elements();
     if (elements.empty()) return PatchReport{};
     auto at = [&](Index u) -> const Vec3& { return points[u]; };
+    // Element e's worst scaled Jacobian (-1 if inverted), into scaled; returns its scores.
     std::vector<double> scaled(elements.size()), condition(elements.size());
+    auto score = [&](size_t e) {
+        LocalEval ev;
+        model.score(e, at, ScoreParams{}, ev);
+        scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
+        return ev;
+    };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, elements.size()), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t e = r.begin(); e != r.end(); ++e) {
-            LocalEval ev;
-            model.score(e, at, ScoreParams{}, ev);
-            scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
-            condition[e] = ev.maxCondition;
-        }
+        for (size_t e = r.begin(); e != r.end(); ++e) condition[e] = score(e).maxCondition;
     });
     // The ceiling: the target, or the mesh's worst condition number if that is above it.
     conditionTarget = std::max(conditionTarget, *std::max_element(condition.begin(), condition.end()));
@@ -351,18 +353,7 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
     params.conditionScale = options.conditionScale;
     std::vector<char> seen(points.size(), 0);
     auto onSurface = [&](Index v) {
-        if (!project || tag[v] < 0) return false;
-        double edge = 0;
-        int count = 0;
-        for (const Index* e = incident.begin(v); e != incident.end(v); ++e) {
-            const auto& h = elements[*e];
-            for (int c = 0; c < int(h.size()); ++c)
-                if (h[c] == v) {
-                    edge += (points[h[(c + 1) % h.size()]] - points[v]).length();
-                    ++count;
-                }
-        }
-        return count > 0 && (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * edge / count;
+        return project && tag[v] >= 0 && (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * localSize(v);
     };
     // Patches of 1, 2, 4, ... rings; then the widest once more, sharper and longer.
     struct Stage {
@@ -378,22 +369,25 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
     while (report.tried < options.maxPatches) {
         const size_t worst = worstElement();
         bool lifted = false;
-        for (size_t stage = 0; stage < stages.size() && !lifted && report.tried < options.maxPatches; ++stage) {
+        // The vertices within `grown` element rings of the worst element; the ring last added
+        // starts at `frontier`. Each stage grows it to its own rings.
+        std::vector<Index> hood(elements[worst].begin(), elements[worst].end());
+        for (Index v : hood) seen[v] = 1;
+        size_t frontier = 0;
+        for (size_t stage = 0, grown = 0; stage < stages.size() && !lifted && report.tried < options.maxPatches;
+             ++stage) {
             const int rings = stages[stage].rings;
-            // The vertices within `rings` element rings of the worst element.
-            std::vector<Index> hood(elements[worst].begin(), elements[worst].end());
-            for (Index v : hood) seen[v] = 1;
-            for (int ring = 0; ring < rings; ++ring) {
+            for (; grown < size_t(rings); ++grown) {
                 const size_t count = hood.size();
-                for (size_t i = 0; i < count; ++i)
+                for (size_t i = frontier; i < count; ++i)
                     for (const Index* e = incident.begin(hood[i]); e != incident.end(hood[i]); ++e)
                         for (Index u : elements[*e])
                             if (!seen[u]) {
                                 seen[u] = 1;
                                 hood.push_back(u);
                             }
+                frontier = count;
             }
-            for (Index v : hood) seen[v] = 0;
             std::vector<Index> free;
             for (Index v : hood)
                 if (kind[v] == Kind::Free || (kind[v] == Kind::Surface && project && tag[v] >= 0)) free.push_back(v);
@@ -431,15 +425,12 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
             if (after.inverted == 0 && better) {
                 ++report.kept;
                 lifted = true;
-                for (Index e : around) {
-                    LocalEval ev;
-                    model.score(e, at, ScoreParams{}, ev);
-                    scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
-                }
+                for (Index e : around) score(e);
             } else {
                 patch.restore(saved);
             }
         }
+        for (Index v : hood) seen[v] = 0;
         if (!lifted) break;
     }
     report.worstAfter = scaled[worstElement()];
