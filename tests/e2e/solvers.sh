@@ -17,21 +17,24 @@ long=$(awk '/^\*NODE/{f=1;next} /^\*/{f=0} f' "$T/mesh.inp" | tr ',' '\n' | awk 
 # The air around it too: an exterior mesh up to the default outer sphere, smoothed.
 "$VDBMESH" -read "$T/sphere.vdb" -hex region=exterior -smooth -write "$T/exterior.msh" >"$T/log.txt" 2>&1 \
   || { cat "$T/log.txt"; exit 1; }
-for f in mesh.msh mesh.vtk exterior.msh; do
-  cat > "$T/check.geo" <<GEO
-Merge "$f";
+# gmsh_reads DIR FILE: Gmsh reads DIR/FILE and finds every hex's Jacobian positive.
+gmsh_reads() {
+  cat > "$1/check.geo" <<GEO
+Merge "$2";
 Plugin(AnalyseMeshQuality).JacobianDeterminant = 1;
 Plugin(AnalyseMeshQuality).DimensionOfElements = 3;
 Plugin(AnalyseMeshQuality).CreateView = 0;
 Plugin(AnalyseMeshQuality).Run;
 GEO
-  out=$(cd "$T" && gmsh -0 -nopopup check.geo 2>&1)
+  local out minj
+  out=$(cd "$1" && gmsh -0 -nopopup check.geo 2>&1)
   minj=$(echo "$out" | sed -n 's/.*minJ *= *\([-+0-9.eE]*\),.*/\1/p' | head -1)
-  [ -n "$minj" ] || { echo "gmsh gave no Jacobian report for $f:"; echo "$out" | tail -20; exit 1; }
+  [ -n "$minj" ] || { echo "gmsh gave no Jacobian report for $2:"; echo "$out" | tail -20; exit 1; }
   "$PY" -c "import sys; sys.exit(0 if float('$minj') > 0 else 1)" \
-    || { echo "gmsh: $f has a non-positive Jacobian (minJ=$minj)"; exit 1; }
-  echo "gmsh reads $f: minJ=$minj"
-done
+    || { echo "gmsh: $2 has a non-positive Jacobian (minJ=$minj)"; exit 1; }
+  echo "gmsh reads $2: minJ=$minj"
+}
+for f in mesh.msh mesh.vtk exterior.msh; do gmsh_reads "$T" "$f"; done
 "$PY" "$SRC/tests/e2e/patch_test.py" "$T"
 # An adaptive mesh as refinement leaves it (no smoothing): its transition templates solve too.
 mkdir -p "$T/adaptive"
@@ -46,15 +49,5 @@ mkdir -p "$T/twopass"
 "$VDBMESH" -read "$T/fine.vdb" -hex level=3 err=roi roi=sphere:0.7,0,0,0.5 depth=2 \
   -write "$T/twopass/mesh.inp" "$T/twopass/mesh.msh" >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
 grep -q "refined 2 pass(es).*run again" "$T/log.txt" || { echo "no rerun in two passes:"; cat "$T/log.txt"; exit 1; }
-cat > "$T/twopass/check.geo" <<GEO
-Merge "mesh.msh";
-Plugin(AnalyseMeshQuality).JacobianDeterminant = 1;
-Plugin(AnalyseMeshQuality).DimensionOfElements = 3;
-Plugin(AnalyseMeshQuality).CreateView = 0;
-Plugin(AnalyseMeshQuality).Run;
-GEO
-minj=$(cd "$T/twopass" && gmsh -0 -nopopup check.geo 2>&1 | sed -n 's/.*minJ *= *\([-+0-9.eE]*\),.*/\1/p' | head -1)
-"$PY" -c "import sys; sys.exit(0 if '$minj' and float('$minj') > 0 else 1)" \
-  || { echo "gmsh: the two-pass mesh has minJ=$minj"; exit 1; }
-echo "gmsh reads the two-pass mesh: minJ=$minj"
+gmsh_reads "$T/twopass" mesh.msh
 "$PY" "$SRC/tests/e2e/patch_test.py" "$T/twopass"

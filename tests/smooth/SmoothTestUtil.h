@@ -7,6 +7,7 @@
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/inputs/Samples.h"
 #include "vdbmesh/quality/Quality.h"
+#include "vdbmesh/refine/Refine.h"
 #include "vdbmesh/smooth/Smooth.h"
 
 #include <cmath>
@@ -44,6 +45,24 @@ inline std::string qualityRow(const std::string& label, const QualityReport& q)
                   label.c_str(), q.vertices, q.elements, sj.best, sj.average, sj.worst, k.best, k.average, k.worst,
                   j.best, j.average, j.worst, q.inverted, 100.0 * q.above05);
     return line;
+}
+
+/// An adaptive mesh as `-hex ... -smooth` builds it: level @a level of @a sample contoured,
+/// refined once at the vertices where @a refine(point) holds, then given a buffer layer.
+struct AdaptiveMesh {
+    HexMesh contoured, layered;
+};
+template <typename Where>
+AdaptiveMesh refinedWithBufferLayer(const Sample& sample, int level, const SurfaceProjector& project, Where refine)
+{
+    ContourOptions coarse;
+    coarse.level = level;
+    AdaptiveMesh m;
+    m.contoured = contourHexes(sample.volume, coarse);
+    std::vector<char> flags(m.contoured.points.size(), 0);
+    for (size_t v = 0; v < flags.size(); ++v) flags[v] = refine(m.contoured.points[v]);
+    m.layered = insertBufferLayer(refineHexes(m.contoured, flags, project));
+    return m;
 }
 
 } // namespace test

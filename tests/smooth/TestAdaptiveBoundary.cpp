@@ -21,13 +21,11 @@ TEST(SmoothAdaptive, BoundaryEndsOnTheIsosurface)
 {
     const double voxel = 0.05;
     const Sample sample = test::smoothSample("sphere", voxel);
-    ContourOptions coarse;
-    coarse.level = 1;
-    const HexMesh contoured = contourHexes(sample.volume, coarse);
     const SurfaceProjector project = isosurfaceProjector(sample.volume, ContourOptions{});
-    std::vector<char> flags(contoured.points.size(), 0);
-    for (size_t v = 0; v < flags.size(); ++v) flags[v] = contoured.points[v].x() > 0.5;
-    HexMesh mesh = insertBufferLayer(refineHexes(contoured, flags, project));
+    const test::AdaptiveMesh adaptive =
+        test::refinedWithBufferLayer(sample, 1, project, [](const Vec3& p) { return p.x() > 0.5; });
+    const HexMesh& contoured = adaptive.contoured;
+    HexMesh mesh = adaptive.layered;
     ASSERT_GT(mesh.hexes.size(), contoured.hexes.size() + contoured.boundary.size());
     SmoothReport r;
     smoothHexMesh(mesh, project, SmoothOptions{}, &r);

@@ -7,9 +7,6 @@
 #include "SmoothTestUtil.h"
 #include "support/MeshChecks.h"
 
-#include "vdbmesh/contour/DualContour.h"
-#include "vdbmesh/refine/Refine.h"
-
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -45,13 +42,9 @@ TEST(WorstPatches, LiftTheWorstOfAnAdaptiveSphere)
 {
     const double voxel = 0.012;
     const Sample sample = test::smoothSample("sphere", voxel);
-    ContourOptions coarse;
-    coarse.level = 3;
-    const HexMesh contoured = contourHexes(sample.volume, coarse);
     const SurfaceProjector project = isosurfaceProjector(sample.volume, ContourOptions{});
-    std::vector<char> flags(contoured.points.size(), 0);
-    for (size_t v = 0; v < flags.size(); ++v) flags[v] = (contoured.points[v] - Vec3(0.7, 0, 0)).length() <= 0.5;
-    const HexMesh layered = insertBufferLayer(refineHexes(contoured, flags, project));
+    auto inRegion = [](const Vec3& p) { return (p - Vec3(0.7, 0, 0)).length() <= 0.5; };
+    const HexMesh layered = test::refinedWithBufferLayer(sample, 3, project, inRegion).layered;
 
     const Smoothing without = smoothWith(layered, project, 0, 2);
     const Smoothing with = smoothWith(layered, project, SmoothOptions{}.worstPatches, 2);
