@@ -126,6 +126,8 @@ std::vector<ActionSpec> makeActions()
           opt("buffer", T::Bool, "1", "hex meshes: insert a boundary buffer layer first (pillowing)"),
           opt("iterations", T::Int, "100", "shape-optimization passes at most"),
           opt("target", T::Double, "3", "condition number to aim under"),
+          opt("zone", T::Int, "6",
+              "hex meshes: rounds in which all elements under scaled Jacobian 0.65 move together"),
           opt("patches", T::Int, "100",
               "patches of vertices around the worst element moved together at the end")},
          ""},

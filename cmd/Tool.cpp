@@ -489,6 +489,8 @@ void Tool::doSmooth(const ParsedAction& a)
     o.iterations = a.getInt("iterations");
     o.targetCondition = a.getDouble("target");
     o.worstPatches = a.getInt("patches");
+    o.zoneRounds = a.getInt("zone");
+    if (o.zoneRounds < 0) throw UsageError("-smooth: zone= must be 0 or more");
     if (o.iterations < 0) throw UsageError("-smooth: iterations= must be 0 or more");
     if (o.worstPatches < 0) throw UsageError("-smooth: patches= must be 0 or more");
     if (!(o.targetCondition >= 1.0)) throw UsageError("-smooth: target= must be at least 1 (the ideal condition number)");

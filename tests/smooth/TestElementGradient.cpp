@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <iterator>
 #include <random>
 
 using namespace vdbmesh;
@@ -150,43 +152,34 @@ TEST(ElementGradient, EveryMovingPointAddsAtLeastOneToTheShapeEnergy)
     EXPECT_GT(inverted, 50); // the strong distortions do invert
 }
 
-// The whole hex's energy gradient (HexModel::energyAndGradient, which the patch descent of
-// WorstPatches.h follows) equals central differences of the energy at all 9 points, per corner.
-TEST(ElementGradient, WholeHexGradientMatchesDifferences)
+// Compares Model::energyAndGradient (the patch descent of WorstPatches.h follows it) with
+// central differences of @a energyAt, per corner, on 40 random distortions of @a rest by up to
+// @a amplitude; returns the corners compared (inverted elements are skipped).
+template <typename Model, size_t N, typename EnergyAt>
+int compareWholeGradient(const Model& model, const std::array<Vec3, N>& rest, double amplitude, unsigned seed,
+                         const ScoreParams& p, const EnergyAt& energyAt)
 {
-    std::mt19937 generator(11);
+    std::mt19937 generator(seed);
     auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
-    const OneHex one;
-    const HexModel& model = one.model;
-    ScoreParams p;
-    p.mode = Mode::Worst;
-    p.sharpness = 30.0;
-    p.conditionScale = 1.4;
-    auto energyAt = [&](const Vec3* x) {
-        LocalEval ev;
-        bool inverted = false;
-        model.scorePoints(x, 0xFFu, true, p, ev, inverted);
-        return ev.energy;
-    };
     int compared = 0;
     for (int trial = 0; trial < 40; ++trial) {
-        Vec3 x[8];
-        for (int i = 0; i < 8; ++i) {
-            x[i] = kUnitCube[i];
-            for (int a = 0; a < 3; ++a) x[i][a] += 0.25 * uniform();
+        Vec3 x[N];
+        for (size_t i = 0; i < N; ++i) {
+            x[i] = rest[i];
+            for (int a = 0; a < 3; ++a) x[i][a] += amplitude * uniform();
         }
-        Vec3 g[8];
+        Vec3 g[N];
         LocalEval ev;
         bool inverted = false;
-        model.energyAndGradient(x, p, ev, inverted, g);
+        model.energyAndGradient(0, x, p, ev, inverted, g);
         if (inverted) continue;
         EXPECT_DOUBLE_EQ(ev.energy, energyAt(x));
-        for (int m = 0; m < 8; ++m) {
+        for (size_t m = 0; m < N; ++m) {
             Vec3 central;
             for (int a = 0; a < 3; ++a) {
-                Vec3 hi[8], lo[8];
-                std::copy(x, x + 8, hi);
-                std::copy(x, x + 8, lo);
+                Vec3 hi[N], lo[N];
+                std::copy(x, x + N, hi);
+                std::copy(x, x + N, lo);
                 hi[m][a] += 1e-6;
                 lo[m][a] -= 1e-6;
                 central[a] = (energyAt(hi) - energyAt(lo)) / 2e-6;
@@ -196,5 +189,49 @@ TEST(ElementGradient, WholeHexGradientMatchesDifferences)
             ++compared;
         }
     }
-    EXPECT_GT(compared, 200);
+    return compared;
+}
+
+ScoreParams worstFirst()
+{
+    ScoreParams p;
+    p.mode = Mode::Worst;
+    p.sharpness = 30.0;
+    p.conditionScale = 1.4;
+    return p;
+}
+
+// The whole hex's energy gradient (HexModel::energyAndGradient) equals central differences
+// of the energy at all 9 points.
+TEST(ElementGradient, WholeHexGradientMatchesDifferences)
+{
+    const OneHex one;
+    const ScoreParams p = worstFirst();
+    auto energyAt = [&](const Vec3* x) {
+        LocalEval ev;
+        bool inverted = false;
+        one.model.scorePoints(x, 0xFFu, true, p, ev, inverted);
+        return ev.energy;
+    };
+    std::array<Vec3, 8> cube;
+    std::copy(std::begin(kUnitCube), std::end(kUnitCube), cube.begin());
+    EXPECT_GT(compareWholeGradient(one.model, cube, 0.25, 11, p, energyAt), 200);
+}
+
+// The same for a quad (QuadModel::energyAndGradient): its 4 corners' energies move with the
+// centre normal too, which the gradient follows.
+TEST(ElementGradient, WholeQuadGradientMatchesDifferences)
+{
+    const std::vector<Quad> quads{Quad{0, 1, 2, 3}};
+    QuadModel model;
+    model.quads = &quads;
+    model.reference = {Vec3(0, 0, 1)};
+    const ScoreParams p = worstFirst();
+    auto energyAt = [&](const Vec3* x) {
+        LocalEval ev;
+        model.scorePointsOf(0, x, p, ev);
+        return ev.energy;
+    };
+    const std::array<Vec3, 4> square{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
+    EXPECT_GT(compareWholeGradient(model, square, 0.3, 12, p, energyAt), 100); // out of plane too
 }

@@ -225,13 +225,16 @@ struct HexModel {
     /// The energy of hex @a x at all 9 Verdict points (scorePoints, into @a ev) and its gradient
     /// @a g with respect to each of the 8 corners: each point's axis derivatives spread onto the
     /// corners its axes are made of. The patch descent (WorstPatches.h) moves many corners at once.
-    [[gnu::flatten]] void energyAndGradient(const Vec3* x, const ScoreParams& p, LocalEval& ev, bool& inverted,
-                                            Vec3 g[8]) const
+    [[gnu::flatten]] void energyAndGradient(size_t, const Vec3* x, const ScoreParams& p, LocalEval& ev,
+                                            bool& inverted, Vec3 g[8]) const
     {
         std::array<Vec3, 3> axes;
         CornerEdges edges;
+        const double before = ev.energy;
         scorePoints(x, 0xFFu, true, p, ev, inverted, &axes, &edges);
         for (int i = 0; i < 8; ++i) g[i] = Vec3(0.0);
+        // All its terms cut off (ScoreParams::cutoff): the hex far above a patch's worst.
+        if (ev.energy == before) return;
         Vec3 d[3];
         hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
         for (int i = 0; i < 8; ++i)
@@ -307,8 +310,8 @@ struct QuadModel {
                 ev.energy += area > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled);
                 break;
             case Mode::Worst:
-                ev.energy += penalty(p.sharpness, scaled);
-                ev.energy += penalty(p.sharpness, area > kTiny ? p.conditionScale / condition : -1.0);
+                ev.energy += penalty(p, scaled);
+                ev.energy += penalty(p, area > kTiny ? p.conditionScale / condition : -1.0);
                 break;
             }
         }
@@ -339,6 +342,66 @@ struct QuadModel {
         ev.maxCondition = std::max(ev.maxCondition, part.maxCondition);
         ev.energy += part.energy;
         inverted = inverted || part.inverted > 0;
+    }
+
+    /// The worst-first energy (Mode::Worst) of quad @a e at points @a x and its exact
+    /// gradient per corner, through the centre normal too (the patch descent of
+    /// WorstPatches.h follows it); @a ev and @a inverted as scorePointsOf.
+    void energyAndGradient(size_t e, const Vec3* x, const ScoreParams& p, LocalEval& ev, bool& inverted,
+                           Vec3 g[4]) const
+    {
+        LocalEval own;
+        scorePointsOf(e, x, p, own);
+        ev.minScaled = std::min(ev.minScaled, own.minScaled);
+        ev.maxCondition = std::max(ev.maxCondition, own.maxCondition);
+        ev.energy += own.energy;
+        inverted = inverted || own.inverted > 0;
+        for (int i = 0; i < 4; ++i) g[i] = Vec3(0.0);
+        if (own.energy == 0) return; // all its terms cut off (ScoreParams::cutoff)
+        const Vec3 u = x[2] - x[0], w = x[3] - x[1];
+        Vec3 n = u.cross(w);
+        const double nl = n.length();
+        if (!(nl > 0)) return;
+        n /= nl;
+        // Each corner's energy depends on its two edges a, b and, through its signed area
+        // n.(a x b), on the normal: d area = da.(b x n) + db.(n x a) + (P (a x b) / |N|).dN,
+        // P the projection off n, N = u x w, dN = du x w + u x dw.
+        Vec3 normalPart(0.0); // sum over corners of dE/d area * P (a x b) / |N|
+        for (int i = 0; i < 4; ++i) {
+            const int next = (i + 1) % 4, previous = (i + 3) % 4;
+            const Vec3 a = x[next] - x[i], b = x[previous] - x[i];
+            const Vec3 c = a.cross(b);
+            const double area = n.dot(c);
+            const double la = a.lengthSqr(), lb = b.lengthSqr();
+            double byArea = 0, byLa = 0, byLb = 0; // dE / d area, d la, d lb
+            if (la > kTiny && lb > kTiny) {
+                const double root = std::sqrt(la * lb), scaled = area / root;
+                if (const double dq = penaltySlope(p, scaled)) {
+                    byArea += dq / root;
+                    byLa -= dq * 0.5 * scaled / la;
+                    byLb -= dq * 0.5 * scaled / lb;
+                }
+            }
+            if (area > kTiny) {
+                const double sum = la + lb, q = p.conditionScale * 2.0 * area / sum;
+                if (const double dq = penaltySlope(p, q)) {
+                    byArea += dq * p.conditionScale * 2.0 / sum;
+                    byLa -= dq * q / sum;
+                    byLb -= dq * q / sum;
+                }
+            }
+            const Vec3 da = b.cross(n) * byArea + a * (2.0 * byLa);
+            const Vec3 db = n.cross(a) * byArea + b * (2.0 * byLb);
+            g[next] += da;
+            g[previous] += db;
+            g[i] -= da + db;
+            normalPart += (c - n * area) * (byArea / nl);
+        }
+        const Vec3 du = w.cross(normalPart), dw = normalPart.cross(u);
+        g[2] += du;
+        g[0] -= du;
+        g[3] += dw;
+        g[1] -= dw;
     }
 
     /// The corners' normal makes exact derivatives long: the engine takes differences.

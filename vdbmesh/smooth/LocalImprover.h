@@ -82,10 +82,28 @@ struct ScoreParams {
     double sharpness = 30.0;
     double conditionScale = 1.8; ///< q = conditionScale / kappa next to the scaled Jacobian
     double size = 1.0;           ///< local size h: Jacobians are divided by h^3 (quads: h^2)
+    /// Mode::Worst's terms are exp(-sharpness (q - floor)), zero where the exponent is under
+    /// -cutoff: a patch of thousands of elements then spends no exponential (nor derivative) on
+    /// the points far above its worst, whose terms are below 1e-17 of the worst's at a cutoff
+    /// of 40 (the shift by floor scales the energy, which no descent step depends on).
+    double floor = 0.0;
+    double cutoff = std::numeric_limits<double>::infinity();
 };
 
-/// exp(-s q), with the exponent clamped so that no term overflows.
-inline double penalty(double s, double q) { return std::exp(std::min(600.0, -s * q)); }
+/// The worst-first term of quality @a q: exp(-s (q - floor)), with the exponent clamped so that
+/// no term overflows, and zero under -cutoff.
+inline double penalty(const ScoreParams& p, double q)
+{
+    const double exponent = -p.sharpness * (q - p.floor);
+    return exponent < -p.cutoff ? 0.0 : std::exp(std::min(600.0, exponent));
+}
+
+/// d penalty(p, q) / dq (zero where penalty() clamps its exponent or cuts it off).
+inline double penaltySlope(const ScoreParams& p, double q)
+{
+    const double exponent = -p.sharpness * (q - p.floor);
+    return exponent < 600.0 && exponent >= -p.cutoff ? -p.sharpness * std::exp(exponent) : 0.0;
+}
 
 /// Greedy colouring of the vertices in @a order (vertex order): two vertices sharing an
 /// element never get the same colour. Returns the vertex lists per colour.

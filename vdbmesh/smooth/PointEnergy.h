@@ -44,8 +44,6 @@ inline double jacobianUntangleEnergy(double normalized)
     return gap * gap;
 }
 
-/// d penalty(s, q) / dq (zero where penalty() clamps its exponent).
-inline double penaltySlope(double s, double q) { return -s * q < 600.0 ? -s * std::exp(-s * q) : 0.0; }
 
 /// Adds one Verdict point of a hex (corner or centre) to @a ev: scaled Jacobian, Jacobian,
 /// condition (corners only) and the energy of the mode.
@@ -71,8 +69,8 @@ inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double ja
     case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(jac / (p.size * p.size * p.size)); break;
     case Mode::Shape: ev.energy += det > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled); break;
     case Mode::Worst:
-        ev.energy += penalty(p.sharpness, scaled);
-        if (corner) ev.energy += penalty(p.sharpness, det > kTiny ? p.conditionScale / condition : -1.0);
+        ev.energy += penalty(p, scaled);
+        if (corner) ev.energy += penalty(p, det > kTiny ? p.conditionScale / condition : -1.0);
         break;
     }
 }
@@ -110,6 +108,7 @@ inline void hexPointEnergyGradient(const Vec3& a, const Vec3& b, const Vec3& c, 
                dots[2] * dots[2];
     };
     auto addLogCondition = [&](double weight, double g) {
+        if (weight == 0) return;
         const double s = 2.0 * weight / sumF, t = 2.0 * weight / g, u = 2.0 * weight / det;
         for (int k = 0; k < 3; ++k) {
             if (!(axes >> k & 1u)) continue;
@@ -145,12 +144,12 @@ inline void hexPointEnergyGradient(const Vec3& a, const Vec3& b, const Vec3& c, 
     case Mode::Worst: {
         const bool measurable = len[0] > kTiny && len[1] > kTiny && len[2] > kTiny;
         const double scaled = measurable ? det / std::sqrt(len[0] * len[1] * len[2]) : -1.0;
-        addScaled(penaltySlope(p.sharpness, scaled));
+        addScaled(penaltySlope(p, scaled));
         if (corner && det > kTiny) {
             // q = conditionScale / kappa: dq = -q / 2 d log(kappa^2).
             const double g = sumG();
             const double q = p.conditionScale * 3.0 * det / std::sqrt(sumF * g);
-            addLogCondition(penaltySlope(p.sharpness, q) * -0.5 * q, g);
+            addLogCondition(penaltySlope(p, q) * -0.5 * q, g);
         }
         break;
     }

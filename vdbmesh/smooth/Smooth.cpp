@@ -9,9 +9,10 @@
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/quality/Quality.h"
 #include "vdbmesh/smooth/ElementModels.h"
-#include "vdbmesh/smooth/WorstPatches.h"
+#include "vdbmesh/smooth/WorstZone.h"
 
 #include <sstream>
+#include <type_traits>
 
 namespace vdbmesh {
 
@@ -101,25 +102,47 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                 r.notes.push_back("optimization: " + std::to_string(resettled) +
                                   " boundary vertices moved (toward) onto their surface at the end");
         }
-        if (options.worstPatches > 0 && options.worstPasses > 0) {
-            // Last, where one vertex at a time stalled: the vertices around the worst element
-            // move together (WorstPatches.h), never past the condition target or the mesh's worst.
-            StageClock patchClock(&r.times);
-            PatchOptions patchOptions;
-            patchOptions.maxPatches = options.worstPatches;
-            patchOptions.sharpness = options.sharpness;
-            const PatchReport patches = improveWorstPatches(
-                model, improver.incident(), improver.kinds(), improver.tags(),
-                [&improver](Index v) { return improver.localSize(v); },
-                options.moveBoundary ? project : SurfaceProjector(), mesh.points,
-                options.targetCondition, patchOptions);
-            patchClock.mark("worst patches");
-            if (patches.worstAfter > patches.worstBefore)
-                r.notes.push_back("optimization: " + std::to_string(patches.kept) + " of " +
-                                  std::to_string(patches.tried) +
-                                  " patches around the worst element, their vertices moved together, lifted the "
-                                  "worst scaled Jacobian " +
-                                  std::to_string(patches.worstBefore) + " -> " + std::to_string(patches.worstAfter));
+        const bool zone = options.zoneRounds > 0 && std::is_same_v<Model, HexModel>;
+        if ((zone || options.worstPatches > 0) && options.worstPasses > 0) {
+            const auto localSize = [&improver](Index v) { return improver.localSize(v); };
+            const SurfaceProjector slide = options.moveBoundary ? project : SurfaceProjector();
+            const PatchMesh<Model, decltype(localSize)> patchMesh{
+                model, improver.incident(), improver.kinds(), improver.tags(), localSize, slide, mesh.points};
+            if (zone) {
+                // Where one vertex at a time stalled: the elements under the zone's threshold,
+                // an adaptive mesh's transition templates tied along the refinement front,
+                // move together (WorstZone.h).
+                StageClock zoneClock(&r.times);
+                ZoneOptions zoneOptions;
+                zoneOptions.rounds = options.zoneRounds;
+                const ZoneReport zoned = improveWorstZone(patchMesh, options.targetCondition, zoneOptions,
+                                                          options.sharpness);
+                zoneClock.mark("worst zone");
+                if (zoned.worstAfter > zoned.worstBefore)
+                    r.notes.push_back("optimization: the " + std::to_string(zoned.vertices) +
+                                      " vertices of elements under scaled Jacobian " +
+                                      std::to_string(zoneOptions.below) + " and one ring more moved together (" +
+                                      std::to_string(zoned.kept) + " of " + std::to_string(zoned.rounds) +
+                                      " rounds kept), lifting the worst scaled Jacobian " +
+                                      std::to_string(zoned.worstBefore) + " -> " + std::to_string(zoned.worstAfter));
+            }
+            if (options.worstPatches > 0) {
+                // Last: the vertices around the worst element move together (WorstPatches.h),
+                // never past the condition target or the mesh's worst.
+                StageClock patchClock(&r.times);
+                PatchOptions patchOptions;
+                patchOptions.maxPatches = options.worstPatches;
+                patchOptions.sharpness = options.sharpness;
+                const PatchReport patches = improveWorstPatches(patchMesh, options.targetCondition, patchOptions);
+                patchClock.mark("worst patches");
+                if (patches.worstAfter > patches.worstBefore)
+                    r.notes.push_back("optimization: " + std::to_string(patches.kept) + " of " +
+                                      std::to_string(patches.tried) +
+                                      " patches around the worst element, their vertices moved together, lifted "
+                                      "the worst scaled Jacobian " +
+                                      std::to_string(patches.worstBefore) + " -> " +
+                                      std::to_string(patches.worstAfter));
+            }
         }
         r.tethered = improver.tethered();
         if (r.tethered)

@@ -162,6 +162,10 @@ struct SmoothOptions {
     /// move together, in at most this many patches (see WorstPatches.h): where the worst
     /// element's corners are tied with its neighbours', no move of one vertex lifts it. 0: none.
     int worstPatches = 100;
+    /// Before the patches, on hex meshes: the elements under scaled Jacobian 0.65 (and a ring
+    /// around) move together, in at most this many rounds (see WorstZone.h): an adaptive mesh's
+    /// transition templates, tied along its refinement front, rise together. 0: none.
+    int zoneRounds = 6;
 };
 
 struct SmoothReport {

@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -40,6 +41,14 @@ constexpr double kSharperRings = 2.5;
 /// sharpness and kLastLonger times the iterations (ROI sphere with 100 patches: 0.550 -> 0.565,
 /// patches 1.6 -> 4.1 s; depth-2 MRI quads 0.171 -> 0.195, 1.5 -> 11.4 s).
 constexpr double kLastSharper = 2.0;
+/// A descent that tracks its best iterate stops after this many iterates without a better one
+/// (on the depth-1 MRI quads, whose worst element no move lifts, a zone ran 150 iterations of
+/// 10-40 halvings each for nothing).
+constexpr int kStall = 30;
+/// The worst-first energy of a patch cuts off its terms more than this below the patch's
+/// start (ScoreParams::cutoff): the adaptive torus's zone ran 1.4x faster for the same worst
+/// (0.6091 / 0.6090); at 20, its first round lost 0.04.
+constexpr double kCutoff = 40.0;
 constexpr int kLastLonger = 4;
 struct PatchOptions {
     int maxPatches = 100;    ///< patches moved (kept or not) at most
@@ -82,13 +91,11 @@ class Patch {
 public:
     /// @param surface   per patch vertex: the surface it slides on (its tag), kMovesFreely or
     ///                  kMovesTangentially
-    /// @param incident  vertex -> elements (the patch's vertices' all lie in @a elements)
-    /// @param size      the patch's mean edge length (the difference step of models without
-    ///                  exact gradients is a millionth of it)
+    /// @param elements  all elements of the patch's vertices
     Patch(const Model& model, std::vector<Vec3>& points, std::vector<Index> vertices, std::vector<int> surface,
-          std::vector<Index> elements, const Adjacency& incident, double size, const SurfaceProjector& project)
+          std::vector<Index> elements, const SurfaceProjector& project)
         : mModel(model), mPoints(points), mVertices(std::move(vertices)), mSurface(std::move(surface)),
-          mElements(std::move(elements)), mIncident(incident), mSize(size), mProject(project)
+          mElements(std::move(elements)), mProject(project)
     {
         std::unordered_map<Index, int> local;
         for (size_t i = 0; i < mVertices.size(); ++i) local.emplace(mVertices[i], int(i));
@@ -102,91 +109,112 @@ public:
         }
     }
 
-    /// The patch's energy and its gradient (per patch vertex) at the current points: exact
-    /// (hexes, Model::energyAndGradient) or by central differences over each vertex's elements.
-    /// @a inverted counts the inverted elements (a quad folded over its reference normal is
-    /// one, which its energy does not show). The elements are scored in parallel and summed in
-    /// their order, so the sums do not depend on the thread count.
+    /// The patch's energy and its exact gradient (per patch vertex; Model::energyAndGradient)
+    /// at the current points. @a inverted counts the inverted elements (a quad folded over its
+    /// reference normal is one, which its energy does not show). The elements are scored in
+    /// parallel and summed in their order, so the sums do not depend on the thread count.
     double energy(const ScoreParams& params, std::vector<Vec3>* gradient, int* inverted = nullptr)
     {
         const size_t count = mElements.size();
         mEnergies.resize(count);
         mInverted.resize(count);
-        if (gradient) mGradients.resize(count * kCorners);
+        mScaled.resize(count);
+        mCondition.resize(count);
+        mGradients.resize(count * kCorners);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16), [&](const tbb::blocked_range<size_t>& r) {
             auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
             for (size_t i = r.begin(); i != r.end(); ++i) {
                 LocalEval ev;
-                if constexpr (Model::kExactGradient) {
-                    Vec3 x[kCorners];
-                    mModel.pointsOf(mElements[i], at, x);
-                    bool folded = false;
-                    Vec3 unused[kCorners];
-                    Vec3* g = gradient ? &mGradients[i * kCorners] : unused;
-                    mModel.energyAndGradient(x, params, ev, folded, g);
-                    ev.inverted += folded;
-                } else {
-                    mModel.score(mElements[i], at, params, ev);
-                }
+                Vec3 x[kCorners];
+                mModel.pointsOf(mElements[i], at, x);
+                bool folded = false;
+                mModel.energyAndGradient(mElements[i], x, params, ev, folded, &mGradients[i * kCorners]);
                 mEnergies[i] = ev.energy;
-                mInverted[i] = ev.inverted > 0;
+                mInverted[i] = folded || ev.inverted > 0;
+                mScaled[i] = ev.minScaled;
+                mCondition[i] = ev.maxCondition;
             }
         });
         if (gradient) gradient->assign(mVertices.size(), Vec3(0.0));
         double total = 0;
         int folded = 0;
+        mWorstScaled = std::numeric_limits<double>::max();
+        mWorstCondition = 0;
         for (size_t i = 0; i < count; ++i) {
             total += mEnergies[i];
             folded += mInverted[i];
-            if constexpr (Model::kExactGradient) {
-                if (!gradient) continue;
-                for (int c = 0; c < kCorners; ++c) {
-                    const int k = mCornerLocal[i * kCorners + c];
-                    if (k >= 0) (*gradient)[k] += mGradients[i * kCorners + c];
-                }
+            mWorstScaled = std::min(mWorstScaled, mScaled[i]);
+            mWorstCondition = std::max(mWorstCondition, mCondition[i]);
+            if (!gradient) continue;
+            for (int c = 0; c < kCorners; ++c) {
+                const int k = mCornerLocal[i * kCorners + c];
+                if (k >= 0) (*gradient)[k] += mGradients[i * kCorners + c];
             }
         }
         if (inverted) *inverted = folded;
-        if constexpr (!Model::kExactGradient) {
-            if (gradient) {
-                auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
-                const double h = 1e-6 * mSize;
-                for (size_t i = 0; i < mVertices.size(); ++i) {
-                    const Index v = mVertices[i];
-                    const Vec3 x = mPoints[v];
-                    for (int k = 0; k < 3; ++k) {
-                        double side[2];
-                        for (int s = 0; s < 2; ++s) {
-                            Vec3 y = x;
-                            y[k] += s ? -h : h;
-                            mPoints[v] = y;
-                            LocalEval ev;
-                            for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
-                                mModel.score(*e, at, params, ev);
-                            side[s] = ev.energy;
-                        }
-                        (*gradient)[i][k] = (side[0] - side[1]) / (2.0 * h);
-                    }
-                    mPoints[v] = x;
-                }
-            }
-        }
         return total;
     }
 
     /// L-BFGS on the patch's energy from the current points, with an Armijo backtracking line
     /// search; the first step moves the farthest vertex by a tenth of @a size. A surface vertex
-    /// moves in its tangent plane and is projected onto its surface (gradient and direction
-    /// without their normal parts): the quasi-Newton model is then approximate, which the line
-    /// search absorbs. Leaves the points at the last accepted iterate.
-    void descend(const ScoreParams& params, double size, int maxIterations)
+    /// moves in its tangent plane and is projected onto its surface, keeping its offset from it
+    /// (gradient and direction without their normal parts): the quasi-Newton model is then
+    /// approximate, which the line search absorbs. Leaves the points at the last accepted
+    /// iterate; or, given a condition @a ceiling, at the iterate of the best worst scaled
+    /// Jacobian with no inversion and no condition number over it (the energy's minimum need
+    /// not be the max-min point), stopping once kStall iterates in a row did not better it.
+    void descend(const ScoreParams& params, double size, int maxIterations, double ceiling = -1)
+    {
+        const bool tracking = ceiling >= 0;
+        std::vector<Vec3> best;
+        double bestScaled = -std::numeric_limits<double>::max();
+        int sinceBest = 0;
+        auto consider = [&](int inverted) {
+            ++sinceBest;
+            if (!tracking || inverted > 0 || mWorstCondition > ceiling || !(mWorstScaled > bestScaled)) return;
+            bestScaled = mWorstScaled;
+            best = save();
+            sinceBest = 0;
+        };
+        runDescent(params, size, maxIterations, [&](int inverted) {
+            consider(inverted);
+            return !(tracking && sinceBest > kStall);
+        });
+        if (tracking && !best.empty()) restore(best);
+    }
+
+    std::vector<Vec3> save() const
+    {
+        std::vector<Vec3> saved;
+        saved.reserve(mVertices.size());
+        for (Index v : mVertices) saved.push_back(mPoints[v]);
+        return saved;
+    }
+
+    void restore(const std::vector<Vec3>& saved)
+    {
+        for (size_t i = 0; i < mVertices.size(); ++i) mPoints[mVertices[i]] = saved[i];
+    }
+
+private:
+    /// The descent itself; @a accepted(inverted) sees each accepted iterate (its energy() just
+    /// evaluated) and returns whether to go on.
+    template <typename Accepted>
+    void runDescent(const ScoreParams& params, double size, int maxIterations, const Accepted& accepted)
     {
         constexpr int kHistory = 8;
         constexpr double kArmijo = 1e-4;
         const size_t n = mVertices.size();
         std::vector<Vec3> g, trialGradient, direction(n), start(n);
+        // A surface vertex keeps its offset from its surface (at most kOnSurface of its size):
+        // snapped there by the first step, however short, it could raise the energy of a large
+        // patch at every step length (the depth-1 MRI quads: no first step was accepted).
+        std::vector<Vec3> offset(n, Vec3(0.0));
+        for (size_t i = 0; i < n; ++i)
+            if (mSurface[i] >= 0) offset[i] = mPoints[mVertices[i]] - mProject(mPoints[mVertices[i]], mSurface[i]);
         int inverted = 0;
         double f = energy(params, &g, &inverted);
+        if (!accepted(inverted)) return;
         tangential(g);
         std::deque<std::vector<Vec3>> ss, ys;
         std::deque<double> rhos;
@@ -217,23 +245,24 @@ public:
             if (!(slope < 0)) return;
             for (size_t i = 0; i < n; ++i) start[i] = mPoints[mVertices[i]];
             double trial = f;
-            bool accepted = false;
+            bool stepped = false;
+            int trialInverted = 0;
             for (int halving = 0; halving < 40; ++halving, step *= 0.5) {
                 for (size_t i = 0; i < n; ++i) {
                     const Vec3 y = start[i] + direction[i] * step;
-                    mPoints[mVertices[i]] = mSurface[i] >= 0 ? mProject(y, mSurface[i]) : y;
+                    mPoints[mVertices[i]] = mSurface[i] >= 0 ? mProject(y, mSurface[i]) + offset[i] : y;
                 }
-                int trialInverted = 0;
                 trial = energy(params, &trialGradient, &trialInverted);
                 if (trialInverted <= inverted && trial <= f + kArmijo * step * slope) {
-                    accepted = true;
+                    stepped = true;
                     break;
                 }
             }
-            if (!accepted) {
+            if (!stepped) {
                 for (size_t i = 0; i < n; ++i) mPoints[mVertices[i]] = start[i];
                 return;
             }
+            if (!accepted(trialInverted)) return;
             tangential(trialGradient);
             std::vector<Vec3> s(n), y(n);
             for (size_t i = 0; i < n; ++i) {
@@ -258,20 +287,6 @@ public:
         }
     }
 
-    std::vector<Vec3> save() const
-    {
-        std::vector<Vec3> saved;
-        saved.reserve(mVertices.size());
-        for (Index v : mVertices) saved.push_back(mPoints[v]);
-        return saved;
-    }
-
-    void restore(const std::vector<Vec3>& saved)
-    {
-        for (size_t i = 0; i < mVertices.size(); ++i) mPoints[mVertices[i]] = saved[i];
-    }
-
-private:
     /// Removes the normal parts of @a d at the surface vertices (their current normals).
     void tangential(std::vector<Vec3>& d) const
     {
@@ -301,60 +316,138 @@ private:
     std::vector<Index> mVertices;
     std::vector<int> mSurface;
     std::vector<Index> mElements;
-    const Adjacency& mIncident;
-    double mSize;
     const SurfaceProjector& mProject;
     static constexpr int kCorners = Model::kCorners;
     std::vector<int> mCornerLocal; ///< per element and corner: its patch vertex, or -1
     std::vector<double> mEnergies; ///< per element, at the last energy()
     std::vector<char> mInverted;
+    std::vector<double> mScaled, mCondition; ///< per element, at the last energy()
+    double mWorstScaled = 0, mWorstCondition = 0;
     std::vector<Vec3> mGradients;  ///< per element and corner
 };
 
-/// Lifts the mesh's worst element by patches: the free vertices (Kind::Free) and, with a
-/// projector, those sliding on a surface (Kind::Surface, surface @a tag; those off it only in
-/// their tangent plane) within 1, 2, 4, ... up to PatchOptions::rings element rings of the
-/// worst element descend the worst-first energy together, a wider patch only where the
-/// narrower one gained nothing, and the widest once more, sharper and longer. A move stays only if the patch's worst scaled Jacobian rises by
+/// What the patches and the zone (WorstZone.h) move: the mesh's elements, its vertices' kinds
+/// and surfaces. Builds a patch of the movable vertices among a neighbourhood's.
+/// @param localSize  a vertex's local size (Improver::localSize): a boundary vertex within
+///                   kOnSurface of it from its surface slides on it
+template <typename Model, typename LocalSize>
+struct PatchMesh {
+    const Model& model;
+    const Adjacency& incident; ///< vertex -> elements
+    const std::vector<Kind>& kind;
+    const std::vector<int>& tag;
+    const LocalSize& localSize;
+    const SurfaceProjector& project; ///< may be empty: boundary vertices then stay
+    std::vector<Vec3>& points;
+
+    decltype(auto) elements() const { return model.elements(); }
+
+    /// Adds the vertices one element ring beyond @a hood's from @a frontier on (the ring last
+    /// added) and moves @a frontier to the new ring; @a seen marks the members.
+    void grow(std::vector<Index>& hood, size_t& frontier, std::vector<char>& seen) const
+    {
+        const size_t count = hood.size();
+        for (size_t i = frontier; i < count; ++i)
+            for (const Index* e = incident.begin(hood[i]); e != incident.end(hood[i]); ++e)
+                for (Index u : elements()[*e])
+                    if (!seen[u]) {
+                        seen[u] = 1;
+                        hood.push_back(u);
+                    }
+        frontier = count;
+    }
+
+    bool movable(Index v) const { return kind[v] == Kind::Free || (kind[v] == Kind::Surface && project && tag[v] >= 0); }
+
+    /// A patch's parts: its movable vertices (sorted) and how each moves, the elements around
+    /// them (sorted), their quality and mean edge length.
+    struct Parts {
+        std::vector<Index> free;
+        std::vector<int> surface;
+        std::vector<Index> around;
+        LocalEval before;
+        double size = 0;
+    };
+
+    Parts parts(const std::vector<Index>& hood) const
+    {
+        Parts p;
+        for (Index v : hood)
+            if (movable(v)) p.free.push_back(v);
+        std::sort(p.free.begin(), p.free.end());
+        auto onSurface = [&](Index v) {
+            return (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * localSize(v);
+        };
+        for (Index v : p.free)
+            p.surface.push_back(kind[v] == Kind::Free ? kMovesFreely : onSurface(v) ? tag[v] : kMovesTangentially);
+        for (Index v : p.free) p.around.insert(p.around.end(), incident.begin(v), incident.end(v));
+        std::sort(p.around.begin(), p.around.end());
+        p.around.erase(std::unique(p.around.begin(), p.around.end()), p.around.end());
+        auto at = [&](Index u) -> const Vec3& { return points[u]; };
+        p.before = evaluateElements(model, p.around, at, ScoreParams{});
+        for (Index e : p.around) {
+            const auto& h = elements()[e];
+            p.size += (points[h[0]] - points[h[1]]).length();
+        }
+        if (!p.around.empty()) p.size /= double(p.around.size());
+        return p;
+    }
+
+    /// Per element: its worst scaled Jacobian (-1 if inverted) and worst condition number.
+    void scoreAll(std::vector<double>& scaled, std::vector<double>& condition) const
+    {
+        const size_t count = elements().size();
+        scaled.resize(count);
+        condition.resize(count);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
+            auto at = [&](Index u) -> const Vec3& { return points[u]; };
+            for (size_t e = r.begin(); e != r.end(); ++e) {
+                LocalEval ev;
+                model.score(e, at, ScoreParams{}, ev);
+                scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
+                condition[e] = ev.maxCondition;
+            }
+        });
+    }
+};
+
+/// The worst-first energy of a patch whose elements' quality is @a before: terms far above
+/// its worst point are cut off (kCutoff), the rest shifted to it.
+inline ScoreParams patchEnergy(double sharpness, double conditionScale, const LocalEval& before)
+{
+    ScoreParams params;
+    params.mode = Mode::Worst;
+    params.sharpness = sharpness;
+    params.conditionScale = conditionScale;
+    params.floor = std::min(before.minScaled, conditionScale / before.maxCondition);
+    params.cutoff = kCutoff;
+    return params;
+}
+
+/// Lifts the mesh's worst element by patches: the movable vertices (PatchMesh::movable; a
+/// boundary vertex off its surface only in its tangent plane) within 1, 2, 4, ... up to
+/// PatchOptions::rings element rings of the worst element descend the worst-first energy
+/// together, a wider patch only where the narrower one gained nothing, and the widest once
+/// more, sharper and longer. A move stays only if the patch's worst scaled Jacobian rises by
 /// at least @a gain, nothing inverts and no condition number passes the ceiling:
 /// @a conditionTarget or, if higher, the mesh's worst at the start (or the patch's own worst).
 /// Stops when the worst element's widest patch gains nothing (the mesh's worst can then not
 /// rise) or after PatchOptions::maxPatches patches.
-/// @param localSize  a vertex's local size (Improver::localSize): a boundary vertex within
-///                   kOnSurface of it from its surface slides on it
 template <typename Model, typename LocalSize>
-PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, const std::vector<Kind>& kind,
-                                const std::vector<int>& tag, const LocalSize& localSize, const SurfaceProjector& project,
-                                std::vector<Vec3>& points, double conditionTarget, const PatchOptions& options,
-                                double gain = 1e-4)
+PatchReport improveWorstPatches(const PatchMesh<Model, LocalSize>& mesh, double conditionTarget,
+                                const PatchOptions& options, double gain = 1e-4)
 {
-    const auto& elements = model.elements();
+    const auto& elements = mesh.elements();
     if (elements.empty()) return PatchReport{};
-    auto at = [&](Index u) -> const Vec3& { return points[u]; };
-    // Element e's worst scaled Jacobian (-1 if inverted), into scaled; returns its scores.
-    std::vector<double> scaled(elements.size()), condition(elements.size());
-    auto score = [&](size_t e) {
-        LocalEval ev;
-        model.score(e, at, ScoreParams{}, ev);
-        scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
-        return ev;
-    };
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, elements.size()), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t e = r.begin(); e != r.end(); ++e) condition[e] = score(e).maxCondition;
-    });
+    auto at = [&](Index u) -> const Vec3& { return mesh.points[u]; };
+    std::vector<double> scaled, condition;
+    mesh.scoreAll(scaled, condition);
     // The ceiling: the target, or the mesh's worst condition number if that is above it.
     conditionTarget = std::max(conditionTarget, *std::max_element(condition.begin(), condition.end()));
     PatchReport report;
     auto worstElement = [&]() { return size_t(std::min_element(scaled.begin(), scaled.end()) - scaled.begin()); };
     report.worstBefore = report.worstAfter = scaled[worstElement()];
-    ScoreParams params;
-    params.mode = Mode::Worst;
-    params.sharpness = options.sharpness;
-    params.conditionScale = options.conditionScale;
-    std::vector<char> seen(points.size(), 0);
-    auto onSurface = [&](Index v) {
-        return project && tag[v] >= 0 && (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * localSize(v);
-    };
+    std::vector<char> seen(mesh.points.size(), 0);
     // Patches of 1, 2, 4, ... rings; then the widest once more, sharper and longer.
     struct Stage {
         int rings;
@@ -376,56 +469,28 @@ PatchReport improveWorstPatches(const Model& model, const Adjacency& incident, c
         size_t frontier = 0;
         for (size_t stage = 0, grown = 0; stage < stages.size() && !lifted && report.tried < options.maxPatches;
              ++stage) {
-            const int rings = stages[stage].rings;
-            for (; grown < size_t(rings); ++grown) {
-                const size_t count = hood.size();
-                for (size_t i = frontier; i < count; ++i)
-                    for (const Index* e = incident.begin(hood[i]); e != incident.end(hood[i]); ++e)
-                        for (Index u : elements[*e])
-                            if (!seen[u]) {
-                                seen[u] = 1;
-                                hood.push_back(u);
-                            }
-                frontier = count;
-            }
-            std::vector<Index> free;
-            for (Index v : hood)
-                if (kind[v] == Kind::Free || (kind[v] == Kind::Surface && project && tag[v] >= 0)) free.push_back(v);
+            for (; grown < size_t(stages[stage].rings); ++grown) mesh.grow(hood, frontier, seen);
             // A patch that cannot move the worst element cannot lift it.
             const auto& corners = elements[worst];
-            if (std::none_of(corners.begin(), corners.end(),
-                             [&](Index v) { return std::find(free.begin(), free.end(), v) != free.end(); }))
-                break;
-            std::sort(free.begin(), free.end());
-            std::vector<int> surface;
-            for (Index v : free)
-                surface.push_back(kind[v] == Kind::Free ? kMovesFreely : onSurface(v) ? tag[v] : kMovesTangentially);
-            std::vector<Index> around;
-            for (Index v : free) around.insert(around.end(), incident.begin(v), incident.end(v));
-            std::sort(around.begin(), around.end());
-            around.erase(std::unique(around.begin(), around.end()), around.end());
-
-            const LocalEval before = evaluateElements(model, around, at, ScoreParams{});
-            double size = 0;
-            for (Index e : around) {
-                const auto& h = elements[e];
-                size += (points[h[0]] - points[h[1]]).length();
-            }
-            size /= double(around.size());
-
-            Patch<Model> patch(model, points, free, std::move(surface), around, incident, size, project);
+            if (std::none_of(corners.begin(), corners.end(), [&](Index v) { return mesh.movable(v); })) break;
+            auto parts = mesh.parts(hood);
+            Patch<Model> patch(mesh.model, mesh.points, parts.free, std::move(parts.surface), parts.around,
+                               mesh.project);
             const std::vector<Vec3> saved = patch.save();
-            ScoreParams sharper = params;
-            sharper.sharpness = params.sharpness * stages[stage].sharper;
-            patch.descend(sharper, size, stages[stage].iterations);
+            const double ceiling = std::max(conditionTarget, parts.before.maxCondition);
+            patch.descend(patchEnergy(options.sharpness * stages[stage].sharper, options.conditionScale, parts.before),
+                          parts.size, stages[stage].iterations);
             ++report.tried;
-            const LocalEval after = evaluateElements(model, around, at, ScoreParams{});
-            const double ceiling = std::max(conditionTarget, before.maxCondition);
-            const bool better = after.minScaled > before.minScaled + gain && after.maxCondition <= ceiling;
+            const LocalEval after = evaluateElements(mesh.model, parts.around, at, ScoreParams{});
+            const bool better = after.minScaled > parts.before.minScaled + gain && after.maxCondition <= ceiling;
             if (after.inverted == 0 && better) {
                 ++report.kept;
                 lifted = true;
-                for (Index e : around) score(e);
+                for (Index e : parts.around) {
+                    LocalEval ev;
+                    mesh.model.score(e, at, ScoreParams{}, ev);
+                    scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
+                }
             } else {
                 patch.restore(saved);
             }
