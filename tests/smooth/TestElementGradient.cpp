@@ -235,3 +235,28 @@ TEST(ElementGradient, WholeQuadGradientMatchesDifferences)
     const std::array<Vec3, 4> square{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
     EXPECT_GT(compareWholeGradient(model, square, 0.3, 12, p, energyAt), 100); // out of plane too
 }
+
+// A quad turning over its reference normal (inverted at 90 degrees) meets a barrier in the
+// worst-first energy, although its corners, measured against its own centre normal, stay
+// perfect squares all the way.
+TEST(ElementGradient, QuadTurningOverRaisesTheWorstFirstEnergy)
+{
+    const std::vector<Quad> quads{Quad{0, 1, 2, 3}};
+    QuadModel model;
+    model.quads = &quads;
+    model.reference = {Vec3(0, 0, 1)};
+    const ScoreParams p = worstFirst();
+    double last = 0;
+    for (int degrees = 0; degrees <= 85; degrees += 17) {
+        const double t = degrees * M_PI / 180.0;
+        // The unit square turned about the x axis.
+        const Vec3 x[4] = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, std::cos(t), std::sin(t)),
+                           Vec3(0, std::cos(t), std::sin(t))};
+        LocalEval ev;
+        model.scorePointsOf(0, x, p, ev);
+        EXPECT_NEAR(ev.minScaled, 1.0, 1e-12) << degrees;
+        EXPECT_EQ(ev.inverted, 0) << degrees;
+        EXPECT_GT(ev.energy, last) << degrees;
+        last = ev.energy;
+    }
+}

@@ -287,6 +287,18 @@ struct QuadModel {
         scorePointsOf(e, x, p, ev);
     }
 
+    /// The cosine between the quad's centre normal @a n (unit; @a length before normalizing)
+    /// and its reference: the worst-first energy weighs it as a quality, so a quad that turns
+    /// over (inverted at cosine 0) meets a barrier the corners' own measures, taken against the
+    /// centre normal itself, do not raise. Without it the patch descent on the depth-1 MRI quads
+    /// stalled on a quad's inversion boundary (steps of 1e-10; 0.288, now 0.301); on smooth
+    /// shapes, whose quads turn little, nothing changed.
+    double turnQuality(size_t e, const Vec3& n, double length) const
+    {
+        const double r = reference[e].length();
+        return length > 0 && r > 0 ? n.dot(reference[e]) / r : -1.0;
+    }
+
     /// score on the quad's points @a x (pointsOf).
     void scorePointsOf(size_t e, const Vec3* x, const ScoreParams& p, LocalEval& ev) const
     {
@@ -312,6 +324,7 @@ struct QuadModel {
             case Mode::Worst:
                 ev.energy += penalty(p, scaled);
                 ev.energy += penalty(p, area > kTiny ? p.conditionScale / condition : -1.0);
+                if (i == 0) ev.energy += penalty(p, turnQuality(e, n, nl));
                 break;
             }
         }
@@ -396,6 +409,14 @@ struct QuadModel {
             g[previous] += db;
             g[i] -= da + db;
             normalPart += (c - n * area) * (byArea / nl);
+        }
+        {
+            const double r = reference[e].length();
+            if (r > 0) {
+                const Vec3 ref = reference[e] / r;
+                const double cosine = n.dot(ref);
+                if (const double dq = penaltySlope(p, cosine)) normalPart += (ref - n * cosine) * (dq / nl);
+            }
         }
         const Vec3 du = w.cross(normalPart), dw = normalPart.cross(u);
         g[2] += du;
