@@ -24,6 +24,18 @@ struct OneHex {
     OneHex(const OneHex&) = delete;
 };
 
+/// One quad, 0 1 2 3, whose reference normal is +z (the unit square's).
+struct OneQuad {
+    std::vector<Quad> quads{Quad{0, 1, 2, 3}};
+    QuadModel model;
+    OneQuad()
+    {
+        model.quads = &quads;
+        model.reference = {Vec3(0, 0, 1)};
+    }
+    OneQuad(const OneQuad&) = delete;
+};
+
 const Vec3 kUnitCube[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
 
 /// The energy of the hex's points that move with corner @a m, with corner m at @a y.
@@ -222,10 +234,8 @@ TEST(ElementGradient, WholeHexGradientMatchesDifferences)
 // centre normal too, which the gradient follows.
 TEST(ElementGradient, WholeQuadGradientMatchesDifferences)
 {
-    const std::vector<Quad> quads{Quad{0, 1, 2, 3}};
-    QuadModel model;
-    model.quads = &quads;
-    model.reference = {Vec3(0, 0, 1)};
+    const OneQuad one;
+    const QuadModel& model = one.model;
     const ScoreParams p = worstFirst();
     auto energyAt = [&](const Vec3* x) {
         LocalEval ev;
@@ -241,10 +251,8 @@ TEST(ElementGradient, WholeQuadGradientMatchesDifferences)
 // perfect squares all the way.
 TEST(ElementGradient, QuadTurningOverRaisesTheWorstFirstEnergy)
 {
-    const std::vector<Quad> quads{Quad{0, 1, 2, 3}};
-    QuadModel model;
-    model.quads = &quads;
-    model.reference = {Vec3(0, 0, 1)};
+    const OneQuad one;
+    const QuadModel& model = one.model;
     const ScoreParams p = worstFirst();
     double last = 0;
     for (int degrees = 0; degrees <= 85; degrees += 17) {

@@ -349,12 +349,19 @@ struct QuadModel {
                      bool& inverted) const
     {
         if (!moving) return;
+        scoreInto(e, x, p, ev, inverted);
+    }
+
+    /// scorePointsOf into @a ev, its inversion into @a inverted; returns the quad's energy.
+    double scoreInto(size_t e, const Vec3* x, const ScoreParams& p, LocalEval& ev, bool& inverted) const
+    {
         LocalEval part;
         scorePointsOf(e, x, p, part);
         ev.minScaled = std::min(ev.minScaled, part.minScaled);
         ev.maxCondition = std::max(ev.maxCondition, part.maxCondition);
         ev.energy += part.energy;
         inverted = inverted || part.inverted > 0;
+        return part.energy;
     }
 
     /// The worst-first energy (Mode::Worst) of quad @a e at points @a x and its exact
@@ -363,14 +370,9 @@ struct QuadModel {
     void energyAndGradient(size_t e, const Vec3* x, const ScoreParams& p, LocalEval& ev, bool& inverted,
                            Vec3 g[4]) const
     {
-        LocalEval own;
-        scorePointsOf(e, x, p, own);
-        ev.minScaled = std::min(ev.minScaled, own.minScaled);
-        ev.maxCondition = std::max(ev.maxCondition, own.maxCondition);
-        ev.energy += own.energy;
-        inverted = inverted || own.inverted > 0;
+        const double energy = scoreInto(e, x, p, ev, inverted);
         for (int i = 0; i < 4; ++i) g[i] = Vec3(0.0);
-        if (own.energy == 0) return; // all its terms cut off (ScoreParams::cutoff)
+        if (energy == 0) return; // all its terms cut off (ScoreParams::cutoff)
         const Vec3 u = x[2] - x[0], w = x[3] - x[1];
         Vec3 n = u.cross(w);
         const double nl = n.length();
