@@ -44,7 +44,6 @@ inline double jacobianUntangleEnergy(double normalized)
     return gap * gap;
 }
 
-
 /// Adds one Verdict point of a hex (corner or centre) to @a ev: scaled Jacobian, Jacobian,
 /// condition (corners only) and the energy of the mode.
 /// @param jacobianScale  1 for corners, 1/64 for the centre (its axes are 4x edges)

@@ -41,6 +41,7 @@ constexpr double kSharperRings = 2.5;
 /// sharpness and kLastLonger times the iterations (ROI sphere with 100 patches: 0.550 -> 0.565,
 /// patches 1.6 -> 4.1 s; depth-2 MRI quads 0.171 -> 0.195, 1.5 -> 11.4 s).
 constexpr double kLastSharper = 2.0;
+constexpr int kLastLonger = 4;
 /// A descent that tracks its best iterate stops after this many iterates without a better one
 /// (on the depth-1 MRI quads, whose worst element no move lifts, a zone ran 150 iterations of
 /// 10-40 halvings each for nothing).
@@ -49,7 +50,6 @@ constexpr int kStall = 30;
 /// start (ScoreParams::cutoff): the adaptive torus's zone ran 1.4x faster for the same worst
 /// (0.6091 / 0.6090); at 20, its first round lost 0.04.
 constexpr double kCutoff = 40.0;
-constexpr int kLastLonger = 4;
 struct PatchOptions {
     int maxPatches = 100;    ///< patches moved (kept or not) at most
     /// L-BFGS iterations per patch: 50 gives most of what 200 do for a quarter of the time
@@ -393,20 +393,25 @@ struct PatchMesh {
         return p;
     }
 
-    /// Per element: its worst scaled Jacobian (-1 if inverted) and worst condition number.
+    /// Element @a e's worst scaled Jacobian (-1 if inverted) and worst condition number, into
+    /// @a scaled and @a condition (sized to the elements).
+    void score(size_t e, std::vector<double>& scaled, std::vector<double>& condition) const
+    {
+        auto at = [&](Index u) -> const Vec3& { return points[u]; };
+        LocalEval ev;
+        model.score(e, at, ScoreParams{}, ev);
+        scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
+        condition[e] = ev.maxCondition;
+    }
+
+    /// score() for every element, in parallel.
     void scoreAll(std::vector<double>& scaled, std::vector<double>& condition) const
     {
         const size_t count = elements().size();
         scaled.resize(count);
         condition.resize(count);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
-            auto at = [&](Index u) -> const Vec3& { return points[u]; };
-            for (size_t e = r.begin(); e != r.end(); ++e) {
-                LocalEval ev;
-                model.score(e, at, ScoreParams{}, ev);
-                scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
-                condition[e] = ev.maxCondition;
-            }
+            for (size_t e = r.begin(); e != r.end(); ++e) score(e, scaled, condition);
         });
     }
 };
@@ -486,11 +491,7 @@ PatchReport improveWorstPatches(const PatchMesh<Model, LocalSize>& mesh, double 
             if (after.inverted == 0 && better) {
                 ++report.kept;
                 lifted = true;
-                for (Index e : parts.around) {
-                    LocalEval ev;
-                    mesh.model.score(e, at, ScoreParams{}, ev);
-                    scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
-                }
+                for (Index e : parts.around) mesh.score(e, scaled, condition);
             } else {
                 patch.restore(saved);
             }
