@@ -20,18 +20,22 @@ namespace contour {
 namespace {
 
 using openvdb::Coord;
-constexpr openvdb::Index32 kNone = std::numeric_limits<openvdb::Index32>::max();
-using CellLeaves = openvdb::tree::LeafManager<openvdb::UInt32Tree>;
+using CellLeaves = openvdb::tree::LeafManager<openvdb::MaskTree>;
 using PointAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
 
 Coord corner(const Coord& c, int i) { return c.offsetBy(i & 1, (i >> 1) & 1, (i >> 2) & 1); }
 
-/// Keeps the cells to mesh, marks them with their corner bits (bit i: corner i is material),
+/// Keeps the cells to mesh (their bits on in the cell leaves), numbers the leaves, writes each
+/// leaf's row starts counted from the leaf's first cell (CellIndex::rowStart) and its kept
+/// cells' corner bits in offset order (bit i: corner i is material; kCellsPerLeaf a leaf), and
 /// counts them per leaf. Works a z row of eight cells at a time on the points' mask bytes.
+constexpr size_t kCellsPerLeaf = 512;
 struct ClassifyCells {
     const openvdb::MaskTree* points;
     const CellLeaves* leaves;
     bool withInterior;
+    CellIndex* index;
+    FilledArray<unsigned char>* corners;
     std::vector<size_t>* counts;
     std::vector<size_t>* boundaryCounts; ///< per leaf: how many of its kept cells are boundary
 
@@ -48,8 +52,12 @@ struct ClassifyCells {
                 for (int y = 0; y < 9; ++y)
                     rows[x][y] = block.zByte(x, y, 0) | ((block.zByte(x, y, 8) & 1u) << 8);
             size_t count = 0, boundary = 0;
+            leaf.setTransientData(openvdb::Index32(n));
+            uint32_t* rowStart = &index->rowStart[n * CellIndex::kRows];
+            unsigned char* cornersOf = &(*corners)[n * kCellsPerLeaf];
             for (int x = 0; x < 8; ++x)
                 for (int y = 0; y < 8; ++y) {
+                    rowStart[x * 8 + y] = uint32_t(count);
                     const unsigned r[4] = {rows[x][y], rows[x + 1][y], rows[x][y + 1], rows[x + 1][y + 1]};
                     const unsigned any4 = r[0] | r[1] | r[2] | r[3], all4 = r[0] & r[1] & r[2] & r[3];
                     const unsigned any = (any4 | (any4 >> 1)) & 0xFFu, all = all4 & (all4 >> 1) & 0xFFu;
@@ -58,9 +66,8 @@ struct ClassifyCells {
                         const int z = __builtin_ctz(keep);
                         unsigned corners = 0;
                         for (int i = 0; i < 8; ++i) corners |= ((r[i & 3] >> (z + (i >> 2))) & 1u) << i;
-                        // Read back by PlaceVertices, then replaced by the index.
-                        leaf.setValueOn(openvdb::Index(x * 64 + y * 8 + z), corners);
-                        ++count;
+                        leaf.setValueOn(openvdb::Index(x * 64 + y * 8 + z));
+                        cornersOf[count++] = static_cast<unsigned char>(corners);
                         boundary += corners != 0xFFu;
                     }
                 }
@@ -217,6 +224,7 @@ template <typename Fallback>
 struct PlaceVertices {
     const Domain* domain;
     const CellLeaves* leaves;
+    const FilledArray<unsigned char>* corners; ///< ClassifyCells'
     const std::vector<size_t>* offsets;
     CellVertices* out;
     double tolerance; ///< projectionTolerance
@@ -249,12 +257,15 @@ struct PlaceVertices {
         for (size_t n = range.begin(); n != range.end(); ++n) {
             auto& leaf = leaves->leaf(n);
             if (s == 1 && !leaf.isEmpty()) grid.read(gridAcc, leaf.origin());
-            size_t v = (*offsets)[n];
-            for (auto it = leaf.beginValueOn(); it; ++it, ++v) {
-                const Coord c = it.getCoord();
-                const unsigned corners = it.getValue();
+            const size_t first = (*offsets)[n];
+            uint32_t* rowStart = &out->index.rowStart[n * CellIndex::kRows];
+            for (int row = 0; row < CellIndex::kRows; ++row) rowStart[row] += uint32_t(first);
+            const unsigned char* cornersOf = &(*this->corners)[n * kCellsPerLeaf];
+            size_t v = first;
+            for (auto it = leaf.getValueMask().beginOn(); it; ++it, ++v) {
+                const Coord c = leaf.offsetToGlobalCoord(it.pos());
+                const unsigned corners = cornersOf[v - first];
                 const bool boundary = corners != 0xFF;
-                it.setValue(openvdb::Index32(v));
                 out->cell[v] = CellCoord{c.x(), c.y(), c.z()};
                 out->boundary[v] = boundary;
                 out->tag[v] = -1;
@@ -424,14 +435,14 @@ openvdb::Coord lowerLeaf(const openvdb::Coord& origin, int d)
     return origin.offsetBy(-8 * (d & 1), -8 * ((d >> 1) & 1), -8 * ((d >> 2) & 1));
 }
 
-/// Empty leaves of a cell tree holding every cell with a corner in @a seeds (leaf voxels):
+/// Empty leaves of a cell mask holding every cell with a corner in @a seeds (leaf voxels):
 /// cell c has corners c + {0,1}^3, so a seed leaf at O reaches the cell leaves at O - 8 * d,
 /// d in {0,1}^3, on the sides where it has seeds (its first x, y or z layer). The leaves are
 /// made in parallel, each by the one seed leaf that reaches it with the smallest d, and only
 /// linked into the tree serially.
-openvdb::UInt32Tree::Ptr cellLeavesAround(const openvdb::MaskTree& seeds)
+openvdb::MaskTree::Ptr cellLeavesAround(const openvdb::MaskTree& seeds)
 {
-    using CellLeaf = openvdb::UInt32Tree::LeafNodeType;
+    using CellLeaf = openvdb::MaskTree::LeafNodeType;
     std::vector<const openvdb::MaskTree::LeafNodeType*> leaves;
     leaves.reserve(seeds.leafCount());
     for (auto it = seeds.cbeginLeaf(); it; ++it) leaves.push_back(&*it);
@@ -448,12 +459,12 @@ openvdb::UInt32Tree::Ptr cellLeavesAround(const openvdb::MaskTree& seeds)
                     const auto* other = acc.probeConstLeaf(origin.offsetBy(8 * (e & 1), 8 * ((e >> 1) & 1), 8 * ((e >> 2) & 1)));
                     owner = !(other && (reachOf(other->getValueMask()) >> e & 1u));
                 }
-                if (owner) made[n][size_t(d)] = std::make_unique<CellLeaf>(origin, kNone);
+                if (owner) made[n][size_t(d)] = std::make_unique<CellLeaf>(origin, false);
             }
         }
     });
-    auto tree = std::make_shared<openvdb::UInt32Tree>(kNone);
-    openvdb::tree::ValueAccessor<openvdb::UInt32Tree> acc(*tree);
+    auto tree = std::make_shared<openvdb::MaskTree>(false);
+    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*tree);
     for (auto& slots : made)
         for (auto& leaf : slots)
             if (leaf) acc.addLeaf(leaf.release());
@@ -493,12 +504,15 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
                                const openvdb::MaskTree& seeds, bool withInterior, bool projectionCandidates)
 {
     CellVertices out;
-    out.index = cellLeavesAround(seeds);
-    CellLeaves leaves(*out.index);
+    out.index.cells = cellLeavesAround(seeds);
+    CellLeaves leaves(*out.index.cells);
     const size_t leafCount = leaves.leafCount();
+    resizeLarge(out.index.rowStart, leafCount * CellIndex::kRows);
+    FilledArray<unsigned char> corners;
+    resizeLarge(corners, leafCount * kCellsPerLeaf);
     std::vector<size_t> counts(leafCount), boundaryCounts(leafCount), offsets(leafCount + 1, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
-                      ClassifyCells{&points, &leaves, withInterior, &counts, &boundaryCounts});
+                      ClassifyCells{&points, &leaves, withInterior, &out.index, &corners, &counts, &boundaryCounts});
     for (size_t n = 0; n < leafCount; ++n) offsets[n + 1] = offsets[n] + counts[n];
     const size_t total = offsets[leafCount];
     resizeLarge(out.positions, total);
@@ -512,7 +526,7 @@ CellVertices buildCellVertices(const Domain& domain, const openvdb::MaskTree& po
         resizeLarge(out.projected, total);
     }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, leafCount),
-                      PlaceVertices{&domain, &leaves, &offsets, &out, projectionTolerance(domain)});
+                      PlaceVertices{&domain, &leaves, &corners, &offsets, &out, projectionTolerance(domain)});
     for (size_t b : boundaryCounts) out.boundaryCount += b;
     return out;
 }

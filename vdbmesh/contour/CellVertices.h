@@ -3,6 +3,7 @@
 /// cell's Hermite data for a boundary cell, the cell centre for an interior cell.
 #pragma once
 
+#include "vdbmesh/contour/CellIndex.h"
 #include "vdbmesh/contour/Domain.h"
 #include "vdbmesh/core/LargeArrays.h"
 
@@ -22,7 +23,7 @@ struct CellCoord {
 /// The per-vertex arrays other than the positions (which become the mesh's) are FilledArrays:
 /// buildCellVertices writes every entry of each in its parallel pass.
 struct CellVertices {
-    openvdb::UInt32Tree::Ptr index;   ///< coarse cell (min corner) -> vertex index
+    CellIndex index;                  ///< coarse cell (min corner) -> vertex index
     std::vector<Vec3> positions;      ///< world space
     FilledArray<CellCoord> cell;      ///< per vertex: its coarse cell
     FilledArray<char> boundary;       ///< per vertex: 1 for a boundary cell

@@ -17,8 +17,8 @@ namespace {
 
 using openvdb::Coord;
 using PointLeaves = openvdb::tree::LeafManager<const openvdb::MaskTree>;
-using PointAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
-using CellAccessor = openvdb::tree::ValueAccessor<const openvdb::UInt32Tree>;
+using MaskAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
+
 
 /// Counts per leaf of @a points, lets @a allocate size the output for the total, then each leaf
 /// fills its own range: the order is the tree's, whatever the thread count. @a makeState makes
@@ -95,13 +95,16 @@ BoundaryQuads buildBoundaryQuads(const Domain& domain, const openvdb::MaskTree& 
     BoundaryQuads out;
     for (int d = 0; d < 6; ++d) out.normals[d] = domain.worldNormalOfAxis(d / 2) * (d & 1 ? -1.0 : 1.0);
     struct State {
-        PointAccessor points;
-        CellAccessor cells;
+        MaskAccessor points;
+        MaskAccessor cells;
         DomainSampler sampler;
         LeafBlock<openvdb::MaskTree> pointBlock;
-        LeafBlock<openvdb::UInt32Tree> cellBlock;
+        CellIndex::Block cellBlock;
     };
-    auto makeState = [&] { return std::make_unique<State>(State{PointAccessor(points), CellAccessor(*cells.index), DomainSampler(domain), {}, {}}); };
+    auto makeState = [&] {
+        return std::make_unique<State>(State{MaskAccessor(points), MaskAccessor(*cells.index.cells), DomainSampler(domain), {},
+                                             CellIndex::Block(cells.index)});
+    };
     auto count = [&](std::unique_ptr<State>& st, const openvdb::MaskTree::LeafNodeType& leaf) {
         st->pointBlock.read(st->points, leaf.origin());
         const ZRows pointRows(st->pointBlock);
@@ -174,10 +177,10 @@ std::vector<Hex> buildHexes(const Domain& domain, const openvdb::MaskTree& point
                                      Coord(0, 0, 1), Coord(1, 0, 1), Coord(1, 1, 1), Coord(0, 1, 1)};
     static const int kMirror[8] = {0, 3, 2, 1, 4, 7, 6, 5};
     struct State {
-        CellAccessor cells;
-        LeafBlock<openvdb::UInt32Tree> cellBlock;
+        MaskAccessor cells;
+        CellIndex::Block cellBlock;
     };
-    auto makeState = [&] { return std::make_unique<State>(State{CellAccessor(*cells.index), {}}); };
+    auto makeState = [&] { return std::make_unique<State>(State{MaskAccessor(*cells.index.cells), CellIndex::Block(cells.index)}); };
     auto count = [](std::unique_ptr<State>&, const openvdb::MaskTree::LeafNodeType& leaf) {
         return size_t(leaf.onVoxelCount());
     };

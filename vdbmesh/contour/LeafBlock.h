@@ -118,6 +118,9 @@ public:
         return x >= -8 && x < 16 && y >= -8 && y < 16 && z >= -8 && z < 16;
     }
 
+    /// The leaf holding local (x, y, z), each in [-8, 15]; null where a tile is.
+    const LeafT* leafAt(int x, int y, int z) const { return mLeaf[slot(x, y, z)]; }
+
     /// Active state at local (x, y, z), each in [-8, 15].
     bool isOn(int x, int y, int z) const
     {
