@@ -1,6 +1,6 @@
 // Runs one contouring stage repeatedly on an OpenVDB level-set sphere, for a profiler
 // (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the per-stage times of the last run.
-// Usage: profile_contour quad|hex [level=0] [radius=200] [repeats=3] [threads=all] [first=ours]
+// Usage: profile_contour quad|hex [level=0|auto] [radius=200] [repeats=3] [threads=all] [first=ours]
 // The two methods alternate which runs first; "first" (ours or volumeToMesh) says who starts.
 // With repeats=1 each in fresh processes, first=ours and first=volumeToMesh compare both cold.
 #include "vdbmesh/contour/DualContour.h"
@@ -29,14 +29,16 @@ int main(int argc, char** argv)
     keepFreedHeapMapped(); // as the command tool does (volumeToMesh gains from it too)
     const std::string kind = argc > 1 ? argv[1] : "quad";
     ContourOptions options;
-    options.level = argc > 2 ? std::atoi(argv[2]) : 0;
+    const std::string level = argc > 2 ? argv[2] : "0";
+    options.autoLevel = level == "auto";
+    options.level = options.autoLevel ? 0 : std::atoi(level.c_str());
     const double radius = argc > 3 ? std::atof(argv[3]) : 200.0;
     const int repeats = argc > 4 ? std::atoi(argv[4]) : 3;
     const int threads = argc > 5 ? std::atoi(argv[5]) : tbb::info::default_concurrency();
     const std::string first = argc > 6 ? argv[6] : "ours";
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::max(1, threads));
     if ((kind != "quad" && kind != "hex") || (first != "ours" && first != "volumeToMesh")) {
-        std::fprintf(stderr, "usage: profile_contour quad|hex [level] [radius] [repeats] [threads] [ours|volumeToMesh]\n");
+        std::fprintf(stderr, "usage: profile_contour quad|hex [level|auto] [radius] [repeats] [threads] [ours|volumeToMesh]\n");
         return 2;
     }
     const auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
