@@ -13,6 +13,8 @@
 #include "vdbmesh/core/SurfaceProjector.h"
 #include "vdbmesh/smooth/LocalImprover.h"
 
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -135,6 +137,9 @@ public:
                 mCondition[i] = ev.maxCondition;
             }
         });
+        // Summed in element order on one thread: streaming through the elements' parts beat a
+        // parallel gather per vertex, whose reads of them scatter (adaptive torus zone, 2
+        // threads: 5.2 against 5.5 s).
         if (gradient) gradient->assign(mVertices.size(), Vec3(0.0));
         double total = 0;
         int folded = 0;
@@ -210,8 +215,9 @@ private:
         // snapped there by the first step, however short, it could raise the energy of a large
         // patch at every step length (the depth-1 MRI quads: no first step was accepted).
         std::vector<Vec3> offset(n, Vec3(0.0));
-        for (size_t i = 0; i < n; ++i)
+        forEachVertex([&](size_t i) {
             if (mSurface[i] >= 0) offset[i] = mPoints[mVertices[i]] - mProject(mPoints[mVertices[i]], mSurface[i]);
+        });
         int inverted = 0;
         double f = energy(params, &g, &inverted);
         if (!accepted(inverted)) return;
@@ -220,7 +226,7 @@ private:
         std::deque<double> rhos;
         for (int iteration = 0; iteration < maxIterations; ++iteration) {
             // Two-loop recursion: direction = -H g.
-            for (size_t i = 0; i < n; ++i) direction[i] = -g[i];
+            forEachVertex([&](size_t i) { direction[i] = -g[i]; });
             std::vector<double> alphas(ss.size());
             for (size_t k = ss.size(); k-- > 0;) {
                 alphas[k] = rhos[k] * dot(ss[k], direction);
@@ -228,13 +234,12 @@ private:
             }
             double step = 1.0;
             if (ss.empty()) {
-                double longest = 0;
-                for (const Vec3& d : direction) longest = std::max(longest, d.length());
+                const double longest = sumOver(n, [&](size_t i) { return direction[i].length(); }, true);
                 if (!(longest > 0)) return;
                 step = 0.1 * size / longest;
             } else {
                 const double gamma = dot(ss.back(), ys.back()) / dot(ys.back(), ys.back());
-                for (Vec3& d : direction) d *= gamma;
+                forEachVertex([&](size_t i) { direction[i] *= gamma; });
                 for (size_t k = 0; k < ss.size(); ++k) {
                     const double beta = rhos[k] * dot(ys[k], direction);
                     axpy(alphas[k] - beta, ss[k], direction);
@@ -243,15 +248,15 @@ private:
             tangential(direction);
             const double slope = dot(g, direction);
             if (!(slope < 0)) return;
-            for (size_t i = 0; i < n; ++i) start[i] = mPoints[mVertices[i]];
+            forEachVertex([&](size_t i) { start[i] = mPoints[mVertices[i]]; });
             double trial = f;
             bool stepped = false;
             int trialInverted = 0;
             for (int halving = 0; halving < 40; ++halving, step *= 0.5) {
-                for (size_t i = 0; i < n; ++i) {
+                forEachVertex([&](size_t i) {
                     const Vec3 y = start[i] + direction[i] * step;
                     mPoints[mVertices[i]] = mSurface[i] >= 0 ? mProject(y, mSurface[i]) + offset[i] : y;
-                }
+                });
                 trial = energy(params, &trialGradient, &trialInverted);
                 if (trialInverted <= inverted && trial <= f + kArmijo * step * slope) {
                     stepped = true;
@@ -259,16 +264,16 @@ private:
                 }
             }
             if (!stepped) {
-                for (size_t i = 0; i < n; ++i) mPoints[mVertices[i]] = start[i];
+                forEachVertex([&](size_t i) { mPoints[mVertices[i]] = start[i]; });
                 return;
             }
             if (!accepted(trialInverted)) return;
             tangential(trialGradient);
             std::vector<Vec3> s(n), y(n);
-            for (size_t i = 0; i < n; ++i) {
+            forEachVertex([&](size_t i) {
                 s[i] = mPoints[mVertices[i]] - start[i];
                 y[i] = trialGradient[i] - g[i];
-            }
+            });
             const double sy = dot(s, y);
             const double drop = f - trial;
             f = trial;
@@ -287,28 +292,54 @@ private:
         }
     }
 
+    /// The descent's vertex loops run in parallel over fixed chunks of this many vertices; its
+    /// sums add the chunks' partial sums in a fixed tree (parallel_deterministic_reduce), so
+    /// they do not depend on the thread count. A patch of at most one chunk sums in order, as
+    /// a serial loop. On a million-hex zone (122,745 vertices) the serial loops were 8.6% of
+    /// the whole run, and their surface projections more.
+    static constexpr size_t kChunk = 2048;
+
+    template <typename F> void forEachVertex(const F& f) const
+    {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, mVertices.size(), kChunk),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              for (size_t i = r.begin(); i != r.end(); ++i) f(i);
+                          },
+                          tbb::simple_partitioner());
+    }
+
+    /// The sum (or, with @a largest, the maximum) of term(i) for i < @a count.
+    template <typename Term> static double sumOver(size_t count, const Term& term, bool largest = false)
+    {
+        return tbb::parallel_deterministic_reduce(
+            tbb::blocked_range<size_t>(0, count, kChunk), largest ? -std::numeric_limits<double>::max() : 0.0,
+            [&](const tbb::blocked_range<size_t>& r, double sum) {
+                for (size_t i = r.begin(); i != r.end(); ++i) sum = largest ? std::max(sum, term(i)) : sum + term(i);
+                return sum;
+            },
+            [largest](double a, double b) { return largest ? std::max(a, b) : a + b; });
+    }
+
     /// Removes the normal parts of @a d at the surface vertices (their current normals).
     void tangential(std::vector<Vec3>& d) const
     {
-        for (size_t i = 0; i < mVertices.size(); ++i) {
-            if (mSurface[i] == kMovesFreely) continue;
+        forEachVertex([&](size_t i) {
+            if (mSurface[i] == kMovesFreely) return;
             Vec3 normal;
             if (mModel.surfaceNormal(mVertices[i], mPoints, normal))
                 d[i] -= normal * d[i].dot(normal);
             else
                 d[i] = Vec3(0.0);
-        }
+        });
     }
 
-    static double dot(const std::vector<Vec3>& a, const std::vector<Vec3>& b)
+    double dot(const std::vector<Vec3>& a, const std::vector<Vec3>& b) const
     {
-        double sum = 0;
-        for (size_t i = 0; i < a.size(); ++i) sum += a[i].dot(b[i]);
-        return sum;
+        return sumOver(a.size(), [&](size_t i) { return a[i].dot(b[i]); });
     }
-    static void axpy(double alpha, const std::vector<Vec3>& x, std::vector<Vec3>& y)
+    void axpy(double alpha, const std::vector<Vec3>& x, std::vector<Vec3>& y) const
     {
-        for (size_t i = 0; i < x.size(); ++i) y[i] += x[i] * alpha;
+        forEachVertex([&](size_t i) { y[i] += x[i] * alpha; });
     }
 
     const Model& mModel;
