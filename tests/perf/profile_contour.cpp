@@ -2,7 +2,8 @@
 // (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the per-stage times of the last run.
 // Usage: profile_contour quad|hex [level=0|auto] [radius=200] [repeats=3] [threads=all] [first=ours]
 // The two methods alternate which runs first; "first" (ours or volumeToMesh) says who starts.
-// With repeats=1 each in fresh processes, first=ours and first=volumeToMesh compare both cold.
+// With repeats=1 each in fresh processes, first=ours and first=volumeToMesh compare both cold;
+// first=only runs ours alone (for a profile of our stages only).
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/HeapTuning.h"
 
@@ -37,8 +38,8 @@ int main(int argc, char** argv)
     const int threads = argc > 5 ? std::atoi(argv[5]) : tbb::info::default_concurrency();
     const std::string first = argc > 6 ? argv[6] : "ours";
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::max(1, threads));
-    if ((kind != "quad" && kind != "hex") || (first != "ours" && first != "volumeToMesh")) {
-        std::fprintf(stderr, "usage: profile_contour quad|hex [level|auto] [radius] [repeats] [threads] [ours|volumeToMesh]\n");
+    if ((kind != "quad" && kind != "hex") || (first != "ours" && first != "volumeToMesh" && first != "only")) {
+        std::fprintf(stderr, "usage: profile_contour quad|hex [level|auto] [radius] [repeats] [threads] [ours|volumeToMesh|only]\n");
         return 2;
     }
     const auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
@@ -98,7 +99,9 @@ int main(int argc, char** argv)
         // so that neither takes that cost every time.
         const bool oursFirst = (r + (first == "ours" ? 0 : 1)) % 2 == 0;
         double oursNow = 0, referenceNow = 0;
-        if (oursFirst) {
+        if (first == "only") {
+            oursNow = runOurs();
+        } else if (oursFirst) {
             oursNow = runOurs();
             referenceNow = runReference();
         } else {
