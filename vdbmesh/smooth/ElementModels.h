@@ -427,7 +427,8 @@ struct QuadModel {
         g[1] -= dw;
     }
 
-    /// The corners' normal makes exact derivatives long: the engine takes differences.
+    /// The corners' normal makes exact derivatives of every mode long: the per-vertex engine
+    /// takes differences (energyAndGradient above is exact for Mode::Worst, the patch descent's).
     static constexpr bool kExactGradient = false;
     static constexpr bool kPointKernel = false;
     template <typename PointAt> Vec3 gradientPart(size_t, int, const PointAt&, const ScoreParams&) const

@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <limits>
 #include <unordered_map>
 #include <vector>
@@ -115,7 +116,7 @@ public:
     /// at the current points. @a inverted counts the inverted elements (a quad folded over its
     /// reference normal is one, which its energy does not show). The elements are scored in
     /// parallel and summed in their order, so the sums do not depend on the thread count.
-    double energy(const ScoreParams& params, std::vector<Vec3>* gradient, int* inverted = nullptr)
+    double energy(const ScoreParams& params, std::vector<Vec3>& gradient, int& inverted)
     {
         const size_t count = mElements.size();
         mEnergies.resize(count);
@@ -140,7 +141,7 @@ public:
         // Summed in element order on one thread: streaming through the elements' parts beat a
         // parallel gather per vertex, whose reads of them scatter (adaptive torus zone, 2
         // threads: 5.2 against 5.5 s).
-        if (gradient) gradient->assign(mVertices.size(), Vec3(0.0));
+        gradient.assign(mVertices.size(), Vec3(0.0));
         double total = 0;
         int folded = 0;
         mWorstScaled = std::numeric_limits<double>::max();
@@ -150,13 +151,12 @@ public:
             folded += mInverted[i];
             mWorstScaled = std::min(mWorstScaled, mScaled[i]);
             mWorstCondition = std::max(mWorstCondition, mCondition[i]);
-            if (!gradient) continue;
             for (int c = 0; c < kCorners; ++c) {
                 const int k = mCornerLocal[i * kCorners + c];
-                if (k >= 0) (*gradient)[k] += mGradients[i * kCorners + c];
+                if (k >= 0) gradient[k] += mGradients[i * kCorners + c];
             }
         }
-        if (inverted) *inverted = folded;
+        inverted = folded;
         return total;
     }
 
@@ -219,7 +219,7 @@ private:
             if (mSurface[i] >= 0) offset[i] = mPoints[mVertices[i]] - mProject(mPoints[mVertices[i]], mSurface[i]);
         });
         int inverted = 0;
-        double f = energy(params, &g, &inverted);
+        double f = energy(params, g, inverted);
         if (!accepted(inverted)) return;
         tangential(g);
         std::deque<std::vector<Vec3>> ss, ys;
@@ -234,7 +234,8 @@ private:
             }
             double step = 1.0;
             if (ss.empty()) {
-                const double longest = sumOver(n, [&](size_t i) { return direction[i].length(); }, true);
+                double longest = 0;
+                for (const Vec3& d : direction) longest = std::max(longest, d.length());
                 if (!(longest > 0)) return;
                 step = 0.1 * size / longest;
             } else {
@@ -257,7 +258,7 @@ private:
                     const Vec3 y = start[i] + direction[i] * step;
                     mPoints[mVertices[i]] = mSurface[i] >= 0 ? mProject(y, mSurface[i]) + offset[i] : y;
                 });
-                trial = energy(params, &trialGradient, &trialInverted);
+                trial = energy(params, trialGradient, trialInverted);
                 if (trialInverted <= inverted && trial <= f + kArmijo * step * slope) {
                     stepped = true;
                     break;
@@ -308,16 +309,16 @@ private:
                           tbb::simple_partitioner());
     }
 
-    /// The sum (or, with @a largest, the maximum) of term(i) for i < @a count.
-    template <typename Term> static double sumOver(size_t count, const Term& term, bool largest = false)
+    /// The sum of term(i) for i < @a count.
+    template <typename Term> static double sumOver(size_t count, const Term& term)
     {
         return tbb::parallel_deterministic_reduce(
-            tbb::blocked_range<size_t>(0, count, kChunk), largest ? -std::numeric_limits<double>::max() : 0.0,
+            tbb::blocked_range<size_t>(0, count, kChunk), 0.0,
             [&](const tbb::blocked_range<size_t>& r, double sum) {
-                for (size_t i = r.begin(); i != r.end(); ++i) sum = largest ? std::max(sum, term(i)) : sum + term(i);
+                for (size_t i = r.begin(); i != r.end(); ++i) sum += term(i);
                 return sum;
             },
-            [largest](double a, double b) { return largest ? std::max(a, b) : a + b; });
+            std::plus<>());
     }
 
     /// Removes the normal parts of @a d at the surface vertices (their current normals).
@@ -333,7 +334,7 @@ private:
         });
     }
 
-    double dot(const std::vector<Vec3>& a, const std::vector<Vec3>& b) const
+    static double dot(const std::vector<Vec3>& a, const std::vector<Vec3>& b)
     {
         return sumOver(a.size(), [&](size_t i) { return a[i].dot(b[i]); });
     }
