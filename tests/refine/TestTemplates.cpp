@@ -187,55 +187,91 @@ TEST(HexTemplates, CountsValidityVolumeAndFaces)
             continue;
         }
         ++admissible;
-        const HexTemplate& t = hexTemplate(std::uint8_t(p));
-        ASSERT_TRUE(expected.count(bits(p))) << "pattern " << p;
-        EXPECT_EQ(t.hexes.size(), expected.at(bits(p)).first) << "pattern " << p;
-        EXPECT_EQ(t.points.size() - 8, expected.at(bits(p)).second) << "pattern " << p;
-        size_t onSurface = 0, inside = 0;
-        for (size_t i = 8; i < t.points.size(); ++i) {
-            const auto& c = t.points[i];
-            const bool surface = std::any_of(c.begin(), c.end(), [](int v) { return v == 0 || v == S; });
-            (surface ? onSurface : inside)++;
-        }
-        EXPECT_EQ(onSurface, split.at(bits(p)).first) << "pattern " << p;
-        EXPECT_EQ(inside, split.at(bits(p)).second) << "pattern " << p;
-
-        const HexMesh m = templateMesh(t);
-        // Positive everywhere, and not poor: on the unit cube the worst corner of the
-        // templates is 1/sqrt(3) (corner), 0.477 (edge) and 0.500 (face) with their interior
-        // points placed (scripts/template_search.py); at the lattice points the edge and face
-        // templates had 1/sqrt(6) = 0.408 and 1/sqrt(10) = 0.316.
-        for (const Hex& h : m.hexes)
-            EXPECT_GT(hexMinScaledCornerJacobian(h, [&](Index i) { return m.points[i]; }), 0.47)
-                << "pattern " << p;
-        EXPECT_NEAR(test::hexVolume(m), 1.0, 1e-12) << "pattern " << p;
-        const test::HexCheck check = test::checkHexes(m);
-        EXPECT_TRUE(check.conforming) << "pattern " << p << ": " << check.problem;
-        EXPECT_TRUE(check.boundaryMatches) << "pattern " << p << ": " << check.problem;
-        EXPECT_EQ(check.inverted, 0u);
-
-        // Each face is exactly the quad template of its four corner flags.
-        for (int f = 0; f < 6; ++f) {
-            unsigned facePattern = 0;
-            std::array<int, 4> corners{};
-            for (int k = 0; k < 4; ++k) {
-                corners[k] = kHexFaces[f][k];
-                if (p & (1u << corners[k])) facePattern |= 1u << k;
+        for (bool turn : {false, true}) {
+            SCOPED_TRACE(turn ? "turned" : "as designed");
+            const HexTemplate& t = turn ? turnedHexTemplate(std::uint8_t(p)) : hexTemplate(std::uint8_t(p));
+            ASSERT_TRUE(expected.count(bits(p))) << "pattern " << p;
+            EXPECT_EQ(t.hexes.size(), expected.at(bits(p)).first) << "pattern " << p;
+            EXPECT_EQ(t.points.size() - 8, expected.at(bits(p)).second) << "pattern " << p;
+            size_t onSurface = 0, inside = 0;
+            for (size_t i = 8; i < t.points.size(); ++i) {
+                const auto& c = t.points[i];
+                const bool surface = std::any_of(c.begin(), c.end(), [](int v) { return v == 0 || v == S; });
+                (surface ? onSurface : inside)++;
             }
-            std::set<std::vector<TemplateCoord3>> actual;
-            for (const Quad& q : t.faces[f]) {
-                std::vector<TemplateCoord3> cycle;
-                for (Index i : q) cycle.push_back(t.points[i]);
-                actual.insert(normalizedCycle(cycle));
+            EXPECT_EQ(onSurface, split.at(bits(p)).first) << "pattern " << p;
+            EXPECT_EQ(inside, split.at(bits(p)).second) << "pattern " << p;
+
+            const HexMesh m = templateMesh(t);
+            // Positive everywhere, and not poor: on the unit cube the worst corner of the
+            // templates is 1/sqrt(3) (corner), 0.477 (edge) and 0.500 (face) with their interior
+            // points placed (scripts/template_search.py); at the lattice points the edge and face
+            // templates had 1/sqrt(6) = 0.408 and 1/sqrt(10) = 0.316.
+            for (const Hex& h : m.hexes)
+                EXPECT_GT(hexMinScaledCornerJacobian(h, [&](Index i) { return m.points[i]; }), 0.47)
+                    << "pattern " << p;
+            EXPECT_NEAR(test::hexVolume(m), 1.0, 1e-12) << "pattern " << p;
+            const test::HexCheck check = test::checkHexes(m);
+            EXPECT_TRUE(check.conforming) << "pattern " << p << ": " << check.problem;
+            EXPECT_TRUE(check.boundaryMatches) << "pattern " << p << ": " << check.problem;
+            EXPECT_EQ(check.inverted, 0u);
+
+            // Each face is exactly the quad template of its four corner flags.
+            for (int f = 0; f < 6; ++f) {
+                unsigned facePattern = 0;
+                std::array<int, 4> corners{};
+                for (int k = 0; k < 4; ++k) {
+                    corners[k] = kHexFaces[f][k];
+                    if (p & (1u << corners[k])) facePattern |= 1u << k;
+                }
+                std::set<std::vector<TemplateCoord3>> actual;
+                for (const Quad& q : t.faces[f]) {
+                    std::vector<TemplateCoord3> cycle;
+                    for (Index i : q) cycle.push_back(t.points[i]);
+                    actual.insert(normalizedCycle(cycle));
+                }
+                EXPECT_EQ(actual, mappedQuadTemplate(facePattern, corners))
+                    << "pattern " << p << " face " << f;
+                const std::string cls = quadClass(facePattern);
+                EXPECT_TRUE(cls == "0" || cls == "1" || cls == "2a" || cls == "4")
+                    << "pattern " << p << " face " << f << " shows pattern class " << cls;
             }
-            EXPECT_EQ(actual, mappedQuadTemplate(facePattern, corners))
-                << "pattern " << p << " face " << f;
-            const std::string cls = quadClass(facePattern);
-            EXPECT_TRUE(cls == "0" || cls == "1" || cls == "2a" || cls == "4")
-                << "pattern " << p << " face " << f << " shows pattern class " << cls;
         }
     }
     EXPECT_EQ(admissible, 1 + 8 + 12 + 6 + 1);
+}
+
+// The face templates' strip faces: two opposite side faces as designed, the other two turned,
+// so that alternating the two along a front puts every shared side face on the strip of one
+// neighbour. The other templates have none and are not turned.
+TEST(HexTemplates, TurnedFaceTemplatesSwapTheirStripFaces)
+{
+    for (unsigned p = 0; p < 256; ++p) {
+        if (!hexPatternAdmissible(std::uint8_t(p))) continue;
+        const HexTemplate& t = hexTemplate(std::uint8_t(p));
+        const HexTemplate& turned = turnedHexTemplate(std::uint8_t(p));
+        if (bits(p) != 4) {
+            EXPECT_EQ(t.stripFaces, 0) << "pattern " << p;
+            EXPECT_EQ(turned.hexes, t.hexes) << "pattern " << p;
+            EXPECT_EQ(turned.points, t.points) << "pattern " << p;
+            continue;
+        }
+        std::uint8_t sides = 0; // the faces with two flagged corners
+        for (int f = 0; f < 6; ++f) {
+            int flagged = 0;
+            for (int c : kHexFaces[f]) flagged += (p >> c) & 1;
+            if (flagged == 2) sides |= std::uint8_t(1u << f);
+        }
+        EXPECT_EQ(bits(t.stripFaces), 2) << "pattern " << p;
+        EXPECT_EQ(bits(turned.stripFaces), 2) << "pattern " << p;
+        EXPECT_EQ(t.stripFaces & turned.stripFaces, 0) << "pattern " << p;
+        EXPECT_EQ(t.stripFaces | turned.stripFaces, sides) << "pattern " << p;
+        EXPECT_NE(turned.hexes, t.hexes) << "pattern " << p;
+        std::set<int> stripCorners; // opposite faces: 8 distinct corners
+        for (int f = 0; f < 6; ++f)
+            if ((t.stripFaces >> f) & 1) stripCorners.insert(kHexFaces[f].begin(), kHexFaces[f].end());
+        EXPECT_EQ(stripCorners.size(), 8u) << "pattern " << p;
+    }
 }
 
 TEST(HexConversionTable, SmallestAdmissibleSupersetOfEveryPattern)

@@ -39,8 +39,9 @@ Smoothing smoothWith(const HexMesh& input, const SurfaceProjector& project, int 
 
 // The quality table's adaptive sphere: level 3 of a sphere at voxel 0.012, refined once in the
 // region of interest sphere:0.7,0,0,0.5. The transition templates beside the coarse cells leave
-// worst hexes whose corners are tied with their neighbours' (0.417 one vertex at a time; 0.565
-// with the patches alone; 0.589 with the zone first).
+// worst hexes whose corners are tied with their neighbours'. With the face templates all one
+// way: 0.417 one vertex at a time, 0.565 with the patches alone, 0.589 with the zone first;
+// alternating (AlternateFaceTemplates.h): 0.543 one vertex at a time, 0.627 with the zone.
 TEST(WorstPatches, LiftTheWorstOfAnAdaptiveSphere)
 {
     const double voxel = 0.012;
@@ -61,8 +62,8 @@ TEST(WorstPatches, LiftTheWorstOfAnAdaptiveSphere)
                 layered.hexes.size(), sjWithout.worst, sjWith.worst, conditionWithout, conditionWith);
     for (const std::string& note : with.report.notes) std::printf("  %s\n", note.c_str());
     EXPECT_EQ(with.quality.inverted, 0u);
-    EXPECT_GE(sjWith.worst, 0.58);
-    EXPECT_GT(sjWith.worst, sjWithout.worst + 0.15);
+    EXPECT_GE(sjWith.worst, 0.6);
+    EXPECT_GT(sjWith.worst, sjWithout.worst + 0.05);
     EXPECT_LE(conditionWith, std::max(3.0, conditionWithout) + 1e-9);
     const test::HexCheck h = test::checkHexes(with.mesh);
     EXPECT_TRUE(h.conforming) << h.problem;

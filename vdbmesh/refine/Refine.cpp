@@ -20,6 +20,7 @@
 /// (FilledArray), so that nothing runs serially over the refined mesh.
 
 #include "vdbmesh/refine/Refine.h"
+#include "vdbmesh/refine/AlternateFaceTemplates.h"
 #include "vdbmesh/refine/Templates.h"
 
 #include "vdbmesh/core/ElementGeometry.h"
@@ -893,7 +894,12 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     rep.flaggedAfterConversion = countFlags(flags);
     clock.mark("flag conversion");
 
-    const std::vector<const HexTemplate*> tmpl = templatesOf(mesh.hexes, flags, hexTemplate);
+    std::vector<const HexTemplate*> tmpl = templatesOf(mesh.hexes, flags, hexTemplate);
+    const std::vector<char> turned = refine::alternateFaceTemplates(mesh.hexes, flags);
+    forEachIndex(nHex, [&](size_t h) {
+        if (turned[h]) tmpl[h] = &turnedHexTemplate(flaggedCorners(mesh.hexes[h], flags));
+    });
+    clock.mark("face template turns");
 
     // New points: the template points of every hex past its corners (a slot each), sorted and
     // unique.

@@ -11,6 +11,11 @@
 /// opposite corners) flags more vertices, to the smallest admissible superset
 /// (hexConversionTable()), repeated over all hexes until no flag changes.
 ///
+/// Face templates come in two orientations, a quarter turn apart about the refined face's
+/// normal (turnedHexTemplate()), and neighbours along a front take alternate ones
+/// (AlternateFaceTemplates.h): a front of face templates all one way cannot be smoothed past a
+/// worst scaled Jacobian of about 0.58.
+///
 /// New vertices are placed by (bi/tri)linear interpolation of the element's corners in its
 /// parametric cell. New vertices on the boundary, i.e. on a boundary quad of the hex mesh or on
 /// an edge of one (decided from the boundary quads, not from the corners' flags or positions),

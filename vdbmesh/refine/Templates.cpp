@@ -406,9 +406,33 @@ QuadTemplate indexQuadTemplate(const std::vector<SubQuad>& subs)
     return t;
 }
 
+/// The strip faces of a face template (HexTemplate::stripFaces): the side faces (subdivided, not
+/// the whole face opposite the refined one) holding a sub-face of the one sub-hex with four
+/// parent corners.
+std::uint8_t stripFacesOf(const HexTemplate& t)
+{
+    const auto top = std::find_if(t.hexes.begin(), t.hexes.end(), [](const Hex& h) {
+        return std::count_if(h.begin(), h.end(), [](Index v) { return v < 8; }) == 4;
+    });
+    std::uint8_t mask = 0;
+    for (int f = 0; f < 6; ++f)
+        for (const Quad& q : t.faces[f])
+            if (t.faces[f].size() > 1 && std::all_of(q.begin(), q.end(), [&](Index v) { return std::find(top->begin(), top->end(), v) != top->end(); }))
+                mask |= std::uint8_t(1u << f);
+    return mask;
+}
+
+/// A face template design turned a quarter about z, the normal of its refined face z = 0.
+std::vector<SubHex> turnedAboutZ(std::vector<SubHex> subs)
+{
+    for (SubHex& h : subs)
+        for (auto& p : h) p = {std::uint8_t(S - p[1]), p[0], p[2]};
+    return subs;
+}
+
 struct HexTables {
     std::array<bool, 256> admissible{};
-    std::array<HexTemplate, 256> templates;
+    std::array<HexTemplate, 256> templates, turned;
     std::array<std::uint8_t, 256> conversion{};
 
     HexTables()
@@ -425,13 +449,23 @@ struct HexTables {
                 const std::uint8_t p = mapHexPattern(canonical, g);
                 if (admissible[p]) continue; // the first symmetry found is kept: deterministic
                 admissible[p] = true;
-                std::vector<SubHex> mapped;
-                for (const SubHex& h : subs) {
-                    SubHex m{};
-                    for (int k = 0; k < 8; ++k) m[k] = g(h[k]);
-                    mapped.push_back(positive(m));
+                auto mappedBy = [&](const std::vector<SubHex>& design) {
+                    std::vector<SubHex> mapped;
+                    for (const SubHex& h : design) {
+                        SubHex m{};
+                        for (int k = 0; k < 8; ++k) m[k] = g(h[k]);
+                        mapped.push_back(positive(m));
+                    }
+                    return indexHexTemplate(mapped);
+                };
+                templates[p] = mappedBy(subs);
+                if (canonical == 0x0F) {
+                    templates[p].stripFaces = stripFacesOf(templates[p]);
+                    turned[p] = mappedBy(turnedAboutZ(subs));
+                    turned[p].stripFaces = stripFacesOf(turned[p]);
+                } else {
+                    turned[p] = templates[p];
                 }
-                templates[p] = indexHexTemplate(mapped);
             }
         // Admissible patterns are closed under intersection (two faces meet in an edge, two
         // edges in a corner), so each pattern has a unique smallest admissible superset.
@@ -492,6 +526,12 @@ const HexTemplate& hexTemplate(std::uint8_t pattern)
         throw std::invalid_argument("hexTemplate: corner pattern " + std::to_string(pattern) +
                                     " has no template (convert it with hexConversionTable())");
     return hexTables().templates[pattern];
+}
+
+const HexTemplate& turnedHexTemplate(std::uint8_t pattern)
+{
+    hexTemplate(pattern); // throws for a pattern with no template
+    return hexTables().turned[pattern];
 }
 
 const QuadTemplate& quadTemplate(std::uint8_t pattern)

@@ -78,6 +78,10 @@ struct HexTemplate {
     std::vector<TemplateCoord3> points;
     std::vector<Hex> hexes;
     std::array<std::vector<Quad>, 6> faces;
+    /// Face templates only (else 0): bit f set for the two side faces (kHexFaces order) that the
+    /// hex under the whole opposite face reaches with a face of its own, i.e. the faces its
+    /// middle strip runs between. The other two side faces meet that hex in an edge only.
+    std::uint8_t stripFaces = 0;
 };
 
 /// One quad template: distinct points (4 corners first) and counter-clockwise sub-quads.
@@ -92,6 +96,13 @@ bool hexPatternAdmissible(std::uint8_t pattern);
 
 /// The template of an admissible hex pattern; throws std::invalid_argument for any other.
 const HexTemplate& hexTemplate(std::uint8_t pattern);
+
+/// hexTemplate() turned a quarter about the refined face's normal for a face pattern (its strip
+/// faces become the other two side faces), the same template for every other pattern. Every
+/// parent face is subdivided as by hexTemplate(), so either may sit beside any neighbour; a flat
+/// front of face templates alternating the two reaches a better worst element after smoothing
+/// (Refine.h).
+const HexTemplate& turnedHexTemplate(std::uint8_t pattern);
 
 /// The template of a quad corner pattern (bits 0-3; all 16 are admissible).
 const QuadTemplate& quadTemplate(std::uint8_t pattern);
