@@ -49,6 +49,12 @@ constexpr int kLastLonger = 4;
 /// (on the depth-1 MRI quads, whose worst element no move lifts, a zone ran 150 iterations of
 /// 10-40 halvings each for nothing).
 constexpr int kStall = 30;
+/// A line search that still inverts an element after this many halvings freezes the patch
+/// vertices of the elements it inverts, for the rest of the descent, and starts over from a
+/// full step: near a thin sheet of a scan, a surface vertex's projection jumps to the other
+/// side at any step length, and the zone of the adaptive MRI hexes (78,000 vertices) spent 150
+/// iterations of about 33 halvings each (73 s) without gaining anything.
+constexpr int kFreezeAfter = 6;
 /// The worst-first energy of a patch cuts off its terms more than this below the patch's
 /// start (ScoreParams::cutoff): the adaptive torus's zone ran 1.4x faster for the same worst
 /// (0.6091 / 0.6090); at 20, its first round lost 0.04.
@@ -221,7 +227,14 @@ private:
         int inverted = 0;
         double f = energy(params, g, inverted);
         if (!accepted(inverted)) return;
-        tangential(g);
+        std::vector<char> frozen(n, 0);
+        auto fixFrozen = [&](std::vector<Vec3>& d) {
+            tangential(d);
+            forEachVertex([&](size_t i) {
+                if (frozen[i]) d[i] = Vec3(0.0);
+            });
+        };
+        fixFrozen(g);
         std::deque<std::vector<Vec3>> ss, ys;
         std::deque<double> rhos;
         for (int iteration = 0; iteration < maxIterations; ++iteration) {
@@ -246,13 +259,14 @@ private:
                     axpy(alphas[k] - beta, ss[k], direction);
                 }
             }
-            tangential(direction);
-            const double slope = dot(g, direction);
+            fixFrozen(direction);
+            double slope = dot(g, direction);
             if (!(slope < 0)) return;
             forEachVertex([&](size_t i) { start[i] = mPoints[mVertices[i]]; });
             double trial = f;
             bool stepped = false;
             int trialInverted = 0;
+            const double fullStep = step;
             for (int halving = 0; halving < 40; ++halving, step *= 0.5) {
                 forEachVertex([&](size_t i) {
                     const Vec3 y = start[i] + direction[i] * step;
@@ -263,13 +277,26 @@ private:
                     stepped = true;
                     break;
                 }
+                if (halving + 1 == kFreezeAfter && trialInverted > inverted && freezeInverting(frozen)) {
+                    // Restart this line search without the frozen vertices (whose moves the
+                    // energy's gradient cannot see coming), and the curvature history with it.
+                    fixFrozen(g);
+                    fixFrozen(direction);
+                    ss.clear();
+                    ys.clear();
+                    rhos.clear();
+                    slope = dot(g, direction);
+                    if (!(slope < 0)) break;
+                    step = 2.0 * fullStep; // halved to the full step by the loop
+                    halving = -1;
+                }
             }
             if (!stepped) {
                 forEachVertex([&](size_t i) { mPoints[mVertices[i]] = start[i]; });
                 return;
             }
             if (!accepted(trialInverted)) return;
-            tangential(trialGradient);
+            fixFrozen(trialGradient);
             std::vector<Vec3> s(n), y(n);
             forEachVertex([&](size_t i) {
                 s[i] = mPoints[mVertices[i]] - start[i];
@@ -319,6 +346,21 @@ private:
                 return sum;
             },
             std::plus<>());
+    }
+
+    /// Marks in @a frozen the patch vertices of the elements the last energy() found inverted
+    /// (in element order); returns whether any was not frozen yet.
+    bool freezeInverting(std::vector<char>& frozen) const
+    {
+        bool more = false;
+        for (size_t e = 0; e < mElements.size(); ++e) {
+            if (!mInverted[e]) continue;
+            for (int c = 0; c < kCorners; ++c) {
+                const int k = mCornerLocal[e * kCorners + c];
+                if (k >= 0 && !frozen[k]) frozen[k] = more = true;
+            }
+        }
+        return more;
     }
 
     /// Removes the normal parts of @a d at the surface vertices (their current normals).
