@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 using namespace vdbmesh;
@@ -50,5 +51,6 @@ TEST(PatchDescent, FreezesAVertexWhoseEveryMoveInverts)
 
     EXPECT_EQ(after.inverted, 0);
     EXPECT_TRUE(mesh.points[jumper] == jumperAt) << "the vertex whose every move inverts stays";
-    EXPECT_GT(after.minScaled, before.minScaled + 0.1) << before.minScaled << " -> " << after.minScaled;
+    std::printf("patch with a frozen vertex: worst scaled Jacobian %.4f -> %.4f\n", before.minScaled, after.minScaled);
+    EXPECT_GT(after.minScaled, before.minScaled + 0.1);
 }
