@@ -111,18 +111,22 @@ struct HexModel {
     /// movingGradient.
     [[gnu::flatten]] void scorePoints(const Vec3* x, unsigned corners, bool centre, const ScoreParams& p,
                                       LocalEval& ev, bool& inverted, std::array<Vec3, 3>* axes = nullptr,
-                                      CornerEdges* edges = nullptr) const
+                                      CornerEdges* edges = nullptr, unsigned* cutOff = nullptr) const
     {
+        bool cut = false;
+        if (cutOff) *cutOff = 0;
         if (centre) {
             const auto a = hexCentreAxes(x);
             if (axes) *axes = a;
-            scoreHexPoint(a[0], a[1], a[2], 1.0 / 64.0, false, p, ev, inverted);
+            scoreHexPoint(a[0], a[1], a[2], 1.0 / 64.0, false, p, ev, inverted, cutOff ? &cut : nullptr);
+            if (cut) *cutOff |= 1u << 8;
         }
         for (int i = 0; i < 8; ++i) {
             if (!(corners >> i & 1u)) continue;
             const auto e = hexCornerEdges(x, i);
             if (edges) (*edges)[i] = e;
-            scoreHexPoint(e[0], e[1], e[2], 1.0, true, p, ev, inverted);
+            scoreHexPoint(e[0], e[1], e[2], 1.0, true, p, ev, inverted, cutOff ? &cut : nullptr);
+            if (cut) *cutOff |= 1u << i;
         }
     }
 
@@ -231,15 +235,19 @@ struct HexModel {
         std::array<Vec3, 3> axes;
         CornerEdges edges;
         const double before = ev.energy;
-        scorePoints(x, 0xFFu, true, p, ev, inverted, &axes, &edges);
+        unsigned cutOff = 0; // points whose terms are all cut off (Mode::Worst): zero gradient
+        scorePoints(x, 0xFFu, true, p, ev, inverted, &axes, &edges, &cutOff);
         for (int i = 0; i < 8; ++i) g[i] = Vec3(0.0);
         // All its terms cut off (ScoreParams::cutoff): the hex far above a patch's worst.
         if (ev.energy == before) return;
         Vec3 d[3];
-        hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
-        for (int i = 0; i < 8; ++i)
-            for (int k = 0; k < 3; ++k) g[i] += kOnFarFace[i][k] ? d[k] : -d[k];
+        if (!(cutOff >> 8 & 1u)) {
+            hexPointEnergyGradient(axes[0], axes[1], axes[2], 1.0 / 64.0, false, p, 0x7u, d);
+            for (int i = 0; i < 8; ++i)
+                for (int k = 0; k < 3; ++k) g[i] += kOnFarFace[i][k] ? d[k] : -d[k];
+        }
         for (int i = 0; i < 8; ++i) {
+            if (cutOff >> i & 1u) continue;
             const auto& e = edges[i];
             hexPointEnergyGradient(e[0], e[1], e[2], 1.0, true, p, 0x7u, d);
             const auto& n = kHexCornerNeighbours[i];

@@ -48,7 +48,7 @@ inline double jacobianUntangleEnergy(double normalized)
 /// condition (corners only) and the energy of the mode.
 /// @param jacobianScale  1 for corners, 1/64 for the centre (its axes are 4x edges)
 inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double jacobianScale, bool corner,
-                          const ScoreParams& p, LocalEval& ev, bool& inverted)
+                          const ScoreParams& p, LocalEval& ev, bool& inverted, bool* cutOff = nullptr)
 {
     const double det = tripleProduct(a, b, c);
     const double la = a.lengthSqr(), lb = b.lengthSqr(), lc = c.lengthSqr();
@@ -67,10 +67,16 @@ inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double ja
     case Mode::Untangle: ev.energy += untangleEnergy(scaled); break;
     case Mode::UntangleJacobian: ev.energy += jacobianUntangleEnergy(jac / (p.size * p.size * p.size)); break;
     case Mode::Shape: ev.energy += det > kTiny ? condition * condition : kInvertedEnergy * (2.0 - scaled); break;
-    case Mode::Worst:
+    case Mode::Worst: {
+        const double conditionQuality = det > kTiny ? p.conditionScale / condition : -1.0;
         ev.energy += penalty(p, scaled);
-        if (corner) ev.energy += penalty(p, det > kTiny ? p.conditionScale / condition : -1.0);
+        if (corner) ev.energy += penalty(p, conditionQuality);
+        // Both terms cut off: the point's gradient (penaltySlope) is zero too.
+        if (cutOff)
+            *cutOff = -p.sharpness * (scaled - p.floor) < -p.cutoff &&
+                      (!corner || -p.sharpness * (conditionQuality - p.floor) < -p.cutoff);
         break;
+    }
     }
 }
 
