@@ -147,7 +147,8 @@ public:
         // Summed in element order on one thread: streaming through the elements' parts beat a
         // parallel gather per vertex, whose reads of them scatter (adaptive torus zone, 2
         // threads: 5.2 against 5.5 s).
-        gradient.assign(mVertices.size(), Vec3(0.0));
+        gradient.resize(mVertices.size());
+        forEachVertex([&](size_t i) { gradient[i] = Vec3(0.0); });
         double total = 0;
         int folded = 0;
         mWorstScaled = std::numeric_limits<double>::max();
@@ -184,7 +185,7 @@ public:
             ++sinceBest;
             if (!tracking || inverted > 0 || mWorstCondition > ceiling || !(mWorstScaled > bestScaled)) return;
             bestScaled = mWorstScaled;
-            best = save();
+            saveInto(best);
             sinceBest = 0;
         };
         runDescent(params, size, maxIterations, [&](int inverted) {
@@ -197,9 +198,15 @@ public:
     std::vector<Vec3> save() const
     {
         std::vector<Vec3> saved;
-        saved.reserve(mVertices.size());
-        for (Index v : mVertices) saved.push_back(mPoints[v]);
+        saveInto(saved);
         return saved;
+    }
+
+    /// save() into @a saved, reusing its storage (the descent saves its best iterate often).
+    void saveInto(std::vector<Vec3>& saved) const
+    {
+        saved.resize(mVertices.size());
+        forEachVertex([&](size_t i) { saved[i] = mPoints[mVertices[i]]; });
     }
 
     void restore(const std::vector<Vec3>& saved)
@@ -237,6 +244,7 @@ private:
         fixFrozen(g);
         std::deque<std::vector<Vec3>> ss, ys;
         std::deque<double> rhos;
+        std::vector<Vec3> spareS, spareY;
         for (int iteration = 0; iteration < maxIterations; ++iteration) {
             // Two-loop recursion: direction = -H g.
             forEachVertex([&](size_t i) { direction[i] = -g[i]; });
@@ -297,7 +305,12 @@ private:
             }
             if (!accepted(trialInverted)) return;
             fixFrozen(trialGradient);
-            std::vector<Vec3> s(n), y(n);
+            // The storage of the pair the history drops is used again for the next one.
+            std::vector<Vec3> s, y;
+            s.swap(spareS);
+            y.swap(spareY);
+            s.resize(n);
+            y.resize(n);
             forEachVertex([&](size_t i) {
                 s[i] = mPoints[mVertices[i]] - start[i];
                 y[i] = trialGradient[i] - g[i];
@@ -312,10 +325,15 @@ private:
                 ys.push_back(std::move(y));
                 rhos.push_back(1.0 / sy);
                 if (ss.size() > kHistory) {
+                    spareS.swap(ss.front());
+                    spareY.swap(ys.front());
                     ss.pop_front();
                     ys.pop_front();
                     rhos.pop_front();
                 }
+            } else {
+                spareS.swap(s);
+                spareY.swap(y);
             }
         }
     }
