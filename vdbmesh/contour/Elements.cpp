@@ -19,7 +19,6 @@ using openvdb::Coord;
 using PointLeaves = openvdb::tree::LeafManager<const openvdb::MaskTree>;
 using MaskAccessor = openvdb::tree::ValueAccessor<const openvdb::MaskTree>;
 
-
 /// Counts per leaf of @a points, lets @a allocate size the output for the total, then each leaf
 /// fills its own range: the order is the tree's, whatever the thread count. @a makeState makes
 /// the per-task state (accessors, blocks) handed to @a count and @a fill, once per range.

@@ -3,7 +3,6 @@
 
 #include "vdbmesh/refine/AlternateFaceTemplates.h"
 
-#include "vdbmesh/core/ParallelIndex.h"
 #include "vdbmesh/refine/Refine.h"
 #include "vdbmesh/refine/Templates.h"
 

@@ -414,11 +414,13 @@ std::uint8_t stripFacesOf(const HexTemplate& t)
     const auto top = std::find_if(t.hexes.begin(), t.hexes.end(), [](const Hex& h) {
         return std::count_if(h.begin(), h.end(), [](Index v) { return v < 8; }) == 4;
     });
+    auto inTop = [&](Index v) { return std::find(top->begin(), top->end(), v) != top->end(); };
     std::uint8_t mask = 0;
-    for (int f = 0; f < 6; ++f)
+    for (int f = 0; f < 6; ++f) {
+        if (t.faces[f].size() < 2) continue; // the whole face opposite the refined one
         for (const Quad& q : t.faces[f])
-            if (t.faces[f].size() > 1 && std::all_of(q.begin(), q.end(), [&](Index v) { return std::find(top->begin(), top->end(), v) != top->end(); }))
-                mask |= std::uint8_t(1u << f);
+            if (std::all_of(q.begin(), q.end(), inTop)) mask |= std::uint8_t(1u << f);
+    }
     return mask;
 }
 

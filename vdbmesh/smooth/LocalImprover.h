@@ -90,19 +90,22 @@ struct ScoreParams {
     double cutoff = std::numeric_limits<double>::infinity();
 };
 
+/// The exponent of quality @a q's worst-first term, and whether the term is cut off there.
+inline double penaltyExponent(const ScoreParams& p, double q) { return -p.sharpness * (q - p.floor); }
+inline bool penaltyCutOff(const ScoreParams& p, double q) { return penaltyExponent(p, q) < -p.cutoff; }
+
 /// The worst-first term of quality @a q: exp(-s (q - floor)), with the exponent clamped so that
 /// no term overflows, and zero under -cutoff.
 inline double penalty(const ScoreParams& p, double q)
 {
-    const double exponent = -p.sharpness * (q - p.floor);
-    return exponent < -p.cutoff ? 0.0 : std::exp(std::min(600.0, exponent));
+    return penaltyCutOff(p, q) ? 0.0 : std::exp(std::min(600.0, penaltyExponent(p, q)));
 }
 
 /// d penalty(p, q) / dq (zero where penalty() clamps its exponent or cuts it off).
 inline double penaltySlope(const ScoreParams& p, double q)
 {
-    const double exponent = -p.sharpness * (q - p.floor);
-    return exponent < 600.0 && exponent >= -p.cutoff ? -p.sharpness * std::exp(exponent) : 0.0;
+    const double exponent = penaltyExponent(p, q);
+    return exponent < 600.0 && !penaltyCutOff(p, q) ? -p.sharpness * std::exp(exponent) : 0.0;
 }
 
 /// Greedy colouring of the vertices in @a order (vertex order): two vertices sharing an

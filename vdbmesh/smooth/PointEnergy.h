@@ -72,9 +72,7 @@ inline void scoreHexPoint(const Vec3& a, const Vec3& b, const Vec3& c, double ja
         ev.energy += penalty(p, scaled);
         if (corner) ev.energy += penalty(p, conditionQuality);
         // Both terms cut off: the point's gradient (penaltySlope) is zero too.
-        if (cutOff)
-            *cutOff = -p.sharpness * (scaled - p.floor) < -p.cutoff &&
-                      (!corner || -p.sharpness * (conditionQuality - p.floor) < -p.cutoff);
+        if (cutOff) *cutOff = penaltyCutOff(p, scaled) && (!corner || penaltyCutOff(p, conditionQuality));
         break;
     }
     }

@@ -144,11 +144,12 @@ public:
                 mCondition[i] = ev.maxCondition;
             }
         });
-        // Summed in element order on one thread: streaming through the elements' parts beat a
-        // parallel gather per vertex, whose reads of them scatter (adaptive torus zone, 2
-        // threads: 5.2 against 5.5 s).
         gradient.resize(mVertices.size());
         forEachVertex([&](size_t i) { gradient[i] = Vec3(0.0); });
+        // Summed in element order on one thread: streaming through the elements' parts beat a
+        // parallel gather per vertex, whose reads of them scatter (adaptive torus zone, 2
+        // threads: 5.2 against 5.5 s), and each thread streaming them all for its own range of
+        // vertices (6.3 against 5.55 s).
         double total = 0;
         int folded = 0;
         mWorstScaled = std::numeric_limits<double>::max();
