@@ -18,6 +18,7 @@
 #include "vdbmesh/outputs/AtomicFile.h"
 #include "vdbmesh/outputs/WriteMesh.h"
 #include "vdbmesh/quality/Quality.h"
+#include "vdbmesh/quality/SurfaceDistance.h"
 
 #include <algorithm>
 #include <cctype>
@@ -545,7 +546,15 @@ void Tool::doQuality(const ParsedAction& a)
                                             : measureQuality(*item.quad, c, &arrays);
     auto& cellData = item.isHex ? item.hex->cellData : item.quad->cellData;
     for (auto& array : arrays) setArray(cellData, std::move(array));
-    mOut << item.label << ":\n" << formatQualityTable(report) << std::flush;
+    mOut << item.label << ":\n" << formatQualityTable(report);
+    // Where the mesh came from a volume: how close its boundary stayed to the surfaces.
+    if (item.volume) {
+        const SurfaceProjector project = isosurfaceProjector(*item.volume, item.options);
+        const double voxel = voxelSize(*item.volume);
+        mOut << formatSurfaceDistance(item.isHex ? surfaceDistance(*item.hex, project, voxel)
+                                                 : surfaceDistance(*item.quad, project, voxel));
+    }
+    mOut << std::flush;
     if (!hist.empty()) {
         writeHistogramSvg(hist, report);
         mWritten.push_back(hist);

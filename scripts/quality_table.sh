@@ -12,7 +12,7 @@ cad="${CAD_STL:-$test_data/component8.stl}"
 mri=/usr/share/doc/libvolpack1-dev/examples/brainsmall.den
 # Without the package installed, the tests' copy.
 [ -f "$mri" ] || mri="$(find "$test_data" -name brainsmall.den 2>/dev/null | head -1)"
-printf '%-16s %9s %8s %8s %9s %7s %8s %9s\n' shape hexes minSJ meanSJ maxCond '>0.5' inverted seconds
+printf '%-16s %9s %8s %8s %9s %7s %8s %9s %9s %9s\n' shape hexes minSJ meanSJ maxCond '>0.5' inverted seconds meanDist maxDist
 row() {
     local name="$1"; shift
     local out start end
@@ -24,7 +24,8 @@ row() {
         /^scaled_jacobian/ { mean = $3; worst = $4 }
         /^condition/ { cond = $4 }
         /^inverted:/ { inv = $2; above = $10 }
-        END { printf "%-16s %9s %8.3f %8.3f %9.2f %7s %8s %9.1f\n", name, hexes, worst, mean, cond, above, inv, secs }'
+        /^boundary distance/ { gsub(",", ""); dmean = $8; dmax = $10 }
+        END { printf "%-16s %9s %8.3f %8.3f %9.2f %7s %8s %9.1f %9.4f %9.3f\n", name, hexes, worst, mean, cond, above, inv, secs, dmean, dmax }'
 }
 for s in bone bunny kitten; do
     [ -f "$surfaces/$s.obj" ] && row "$s" -read "$surfaces/$s.obj" dim=48 -hex

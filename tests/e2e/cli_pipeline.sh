@@ -36,6 +36,15 @@ sys.exit(0 if ok else 1)
 PY
 fi
 
+# -quality also says how far the boundary is from the isosurface it was meshed from: on the
+# contoured sphere, every boundary vertex was projected onto it (within 0.05 voxel on average,
+# issue 5's bound).
+dist=$(sed -n 's/^boundary distance to its surface (voxels): mean \([0-9.e+-]*\), max .*, \([0-9]*\) of \([0-9]*\) vertices farther than 1$/\1 \2 \3/p' "$T/quality.txt")
+[ -n "$dist" ] || fail "-quality did not report the boundary's distance: $(cat "$T/quality.txt")"
+read -r mean beyond count <<<"$dist"
+awk -v m="$mean" 'BEGIN { exit !(m < 0.05) }' || fail "boundary mean distance $mean voxel, expected under 0.05"
+[ "$beyond" = 0 ] && [ "$count" -gt 1000 ] || fail "boundary distance: $beyond of $count vertices beyond a voxel"
+
 # The default level=auto picks a level for every region and says which.
 for region in "region=exterior" "region=interval iso=-0.04 iso2=0.04"; do
     "$VDBMESH" -sphere -hex $region -write "$T/region.vtu" 2>"$T/auto.txt" || fail "-hex $region (level=auto) exited $?: $(cat "$T/auto.txt")"
