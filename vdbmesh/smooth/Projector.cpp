@@ -16,6 +16,15 @@ namespace {
 
 /// Band searches (searchTowardBand) per projection at most.
 constexpr int kBandSearches = 3;
+/// A Newton step moves at most kMaxStepVoxels, a projection takes kNewtonSteps at most (a reach
+/// of 15 voxels; it was 10 uncapped steps).
+/// Where a scan's gradient is weak, the full step g / |grad g| jumped to another sheet of the
+/// isosurface, up to 86 voxels away on the MRI head (which |g| alone does not tell from the
+/// near one). Walking there by half voxels finds the sheet the vertex is on. Adaptive MRI
+/// hexes: mean boundary distance 0.67 -> 0.30 voxel, worst scaled Jacobian 0.221 -> 0.355
+/// (a step cap of 1 / 0.25 voxel: 0.333 / 0.183, distance 0.34 / 0.28).
+constexpr double kMaxStepVoxels = 0.5;
+constexpr int kNewtonSteps = 30;
 
 /// What the projector closure owns: the grid (so the domain's raw pointer stays valid), the
 /// domain, and per thread a sampler and an accessor (neither is shareable).
@@ -24,6 +33,7 @@ struct ProjectorState {
     contour::Domain domain;
     tbb::enumerable_thread_specific<std::unique_ptr<contour::DomainSampler>> samplers;
     tbb::enumerable_thread_specific<std::unique_ptr<openvdb::FloatGrid::ConstAccessor>> accessors;
+    double voxel = 0;      ///< world units: the edge of a cube of one voxel's volume
     double tolerance = 0;  ///< world units: 1e-4 of a voxel
     bool levelSet = false; ///< a narrow-band level set (a scan's inactive voxels are data, not "far")
 
@@ -104,7 +114,8 @@ SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions&
     auto state = std::make_shared<ProjectorState>();
     state->grid = volume.grid;
     state->domain = contour::makeDomain(volume, options, /*hexMesh=*/true);
-    state->tolerance = 1e-4 * std::cbrt(std::abs(state->domain.jacobian.det()));
+    state->voxel = std::cbrt(std::abs(state->domain.jacobian.det()));
+    state->tolerance = 1e-4 * state->voxel;
     state->levelSet = volume.grid->getGridClass() == openvdb::GRID_LEVEL_SET;
     return [state](const Vec3& point, int tag) -> Vec3 {
         if (tag < 0 || tag >= int(state->domain.terms.size())) return point;
@@ -117,7 +128,7 @@ SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions&
         // the band the point first searches its way to it (a few times at most), and the
         // steps go on from there.
         int searches = 0;
-        for (int step = 0; step < 10 && std::abs(g) > state->tolerance; ++step) {
+        for (int step = 0; step < kNewtonSteps && std::abs(g) > state->tolerance; ++step) {
             // Beyond the band the gradient is that of the flat background, not a way to the
             // surface.
             if (searches < kBandSearches && state->beyondBand(tag, domain.worldToIndex(x)) &&
@@ -130,6 +141,8 @@ SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions&
             const double g2 = grad.lengthSqr();
             if (!(g2 > 1e-24)) break;
             Vec3 delta = grad * (g / g2);
+            const double length = delta.length();
+            if (length > kMaxStepVoxels * state->voxel) delta *= kMaxStepVoxels * state->voxel / length;
             bool improved = false;
             for (int half = 0; half < 6; ++half) {
                 const Vec3 y = x - delta;
