@@ -549,10 +549,10 @@ void Tool::doQuality(const ParsedAction& a)
     mOut << item.label << ":\n" << formatQualityTable(report);
     // Where the mesh came from a volume: how close its boundary stayed to the surfaces.
     if (item.volume) {
-        const SurfaceProjector project = isosurfaceProjector(*item.volume, item.options);
+        const SurfaceDistanceBound distance = isosurfaceDistance(*item.volume, item.options);
         const double voxel = voxelSize(*item.volume);
-        mOut << formatSurfaceDistance(item.isHex ? surfaceDistance(*item.hex, project, voxel)
-                                                 : surfaceDistance(*item.quad, project, voxel));
+        mOut << formatSurfaceDistance(item.isHex ? surfaceDistance(*item.hex, distance, voxel)
+                                                 : surfaceDistance(*item.quad, distance, voxel));
     }
     mOut << std::flush;
     if (!hist.empty()) {

@@ -1,4 +1,4 @@
-// The boundary's distance to its surface (SurfaceDistance.h), against an analytic projector:
+// The boundary's distance to its surface (SurfaceDistance.h), against analytic distances:
 // a box of 2 x 2 x 2 unit hexes whose boundary vertices are moved off a sphere by known amounts.
 #include "vdbmesh/quality/SurfaceDistance.h"
 
@@ -49,10 +49,9 @@ TEST(SurfaceDistance, BoundaryVerticesOnlyInTheGivenUnit)
     const Vec3 centre(1, 1, 1);
     // Surface 0: the sphere through the block's corners, radius sqrt 3 about its centre.
     const double radius = std::sqrt(3.0);
-    const SurfaceProjector onSphere = [&](const Vec3& p, int tag) {
+    const SurfaceDistanceBound onSphere = [&](const Vec3& p, int tag) {
         EXPECT_EQ(tag, 0);
-        const Vec3 r = p - centre;
-        return centre + r * (radius / r.length());
+        return std::abs((p - centre).length() - radius);
     };
     // Analytic expectation over the 26 boundary vertices (the centre vertex is interior).
     double sum = 0, max = 0;
@@ -78,8 +77,8 @@ TEST(SurfaceDistance, BoundaryVerticesOnlyInTheGivenUnit)
     const Vec3 corner = m.points[0];
     m.points[0] = centre + (corner - centre) * ((radius + 0.25) / radius);
     EXPECT_NEAR(surfaceDistance(m, onSphere, 0.5).mean, (sum + 0.25) / 26 / 0.5, 1e-12);
-    // Without a projector nothing is measured.
-    EXPECT_EQ(surfaceDistance(m, SurfaceProjector(), 1.0).vertices, 0u);
+    // Without a distance function nothing is measured.
+    EXPECT_EQ(surfaceDistance(m, SurfaceDistanceBound(), 1.0).vertices, 0u);
 }
 
 TEST(SurfaceDistance, QuadMeshesMeasureEveryVertexOnItsQuadsSurface)
@@ -89,7 +88,7 @@ TEST(SurfaceDistance, QuadMeshesMeasureEveryVertexOnItsQuadsSurface)
     q.quads = {{0, 1, 2, 3}, {1, 4, 5, 2}};
     q.tags = {0, 1};
     // Surface 0: the plane z = 0; surface 1: the plane z = 1 (vertices 1 and 2 belong to quad 0 first).
-    const SurfaceProjector planes = [](const Vec3& p, int tag) { return Vec3(p[0], p[1], tag == 0 ? 0.0 : 1.0); };
+    const SurfaceDistanceBound planes = [](const Vec3& p, int tag) { return std::abs(p[2] - (tag == 0 ? 0.0 : 1.0)); };
     const SurfaceDistance d = surfaceDistance(q, planes, 1.0);
     EXPECT_EQ(d.vertices, 6u);
     EXPECT_NEAR(d.mean, (0.1 + 0.2 + 0.0 + 0.3 + 0.0 + 0.0) / 6, 1e-12);

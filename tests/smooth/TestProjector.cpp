@@ -61,3 +61,66 @@ TEST(Projector, FarBeyondTheBandStaysPut)
     const Vec3 end = project(start, 0);
     EXPECT_LE(std::abs(end.length() - params.radius), std::abs(start.length() - params.radius) + 1e-12);
 }
+
+// isosurfaceDistance on the sphere's level set: the distance of points off it by known amounts,
+// within the band (the projection), beyond it (the projector stays put: the voxel edges that
+// cross the surface nearby tell), and far beyond (nothing crosses within the search: its
+// radius, a lower bound).
+TEST(Projector, DistanceBoundToTheSphere)
+{
+    SampleParams params;
+    params.voxel = kVoxel;
+    const Sample s = makeSample("sphere", params);
+    const SurfaceDistanceBound distance = isosurfaceDistance(s.volume, ContourOptions{});
+    const Vec3 unit = Vec3(1.0, -2.0, 0.7).unit();
+    for (double voxels : {0.0, 0.03, -0.4, 1.7, -2.5}) {
+        const double d = distance(unit * (kRadius + voxels * kVoxel), 0);
+        EXPECT_NEAR(d / kVoxel, std::abs(voxels), 0.02) << voxels << " voxels off";
+    }
+    // 4.5 voxels outside: beyond the band, where the searches of the projector take it back.
+    // An upper bound, and the sphere is nearer than a cell's diagonal beyond that.
+    const double beyond = distance(unit * (kRadius + 4.5 * kVoxel), 0) / kVoxel;
+    EXPECT_GE(beyond, 4.5 - 0.02);
+    EXPECT_LE(beyond, 4.5 + 0.1);
+    // 16 voxels inside: no crossing within 6 voxels, so at least 6 (the projector stays put there).
+    const double far = distance(Vec3(0.0, 0.0, 0.2), 0) / kVoxel;
+    EXPECT_NEAR(far, 6.0, 1e-9);
+    EXPECT_DOUBLE_EQ(distance(unit, 7), 0.0); // not a surface of the domain
+}
+
+// A scan-like grid with two parallel sheets of high values at x = 10 and x = 14 (one voxel thick)
+// and a weak slope toward the far one: from x = 11.6 the nearer surface (x = 10.71) is 0.89
+// voxels away whatever the gradient says; the bound is never below the true distance.
+TEST(Projector, DistanceBoundFindsTheNearerSheet)
+{
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    auto acc = grid->getAccessor();
+    for (int x = 0; x <= 24; ++x)
+        for (int y = -4; y <= 4; ++y)
+            for (int z = -4; z <= 4; ++z) {
+                const float sheet = (x == 10 || x == 14) ? 100.0f : 0.0f;
+                acc.setValue(openvdb::Coord(x, y, z), sheet + 2.0f * float(x)); // slope toward x = 14
+            }
+    Volume volume;
+    volume.grid = grid;
+    volume.iso = 50.0;
+    volume.inside = Inside::Above;
+    volume.source = "two sheets";
+    const SurfaceDistanceBound distance = isosurfaceDistance(volume, ContourOptions{});
+    // Value 2x + 100 on a sheet: the iso 50 crossings are where the interpolant meets 50 between
+    // x = 9 (18) and 10 (120), x = 10 (120) and 11 (22), x = 13 (26) and 14 (128), 14 and 15 (30).
+    const double crossings[] = {9.0 + 32.0 / 102.0, 10.0 + 70.0 / 98.0, 13.0 + 24.0 / 102.0, 14.0 + 78.0 / 98.0};
+    // On a grid line the nearest crossing is on a voxel edge: the bound is the distance. From
+    // x = 11.6 the gradient leads to the far sheet (1.64 voxels); the edges find the near one.
+    for (double x : {11.6, 12.0, 12.5, 9.0}) {
+        double nearest = 1e9;
+        for (double c : crossings) nearest = std::min(nearest, std::abs(c - x));
+        const double onLine = distance(Vec3(x, 0.0, 0.0), 0);
+        EXPECT_GE(onLine, nearest - 1e-9) << "x = " << x;
+        EXPECT_LE(onLine, nearest + 1e-3) << "x = " << x;
+        // Off the line: still an upper bound, within the edge's offset of it.
+        const double off = distance(Vec3(x, 0.3, -0.2), 0);
+        EXPECT_GE(off, nearest - 1e-9) << "x = " << x;
+        EXPECT_LE(off, std::sqrt(nearest * nearest + 0.13) + 1e-3) << "x = " << x;
+    }
+}

@@ -1,6 +1,7 @@
 /// @file SurfaceProjector.h
 /// @brief The surface constraint later stages share: a function that moves a world-space point
-/// onto boundary surface @a tag (an index into a mesh's surfaces).
+/// onto boundary surface @a tag (an index into a mesh's surfaces), and one that measures how far
+/// a point is from it.
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
@@ -13,5 +14,9 @@ namespace vdbmesh {
 /// concurrently from several threads: it must be thread-safe and deterministic. An empty
 /// function leaves points where they are.
 using SurfaceProjector = std::function<Vec3(const Vec3& point, int tag)>;
+
+/// The distance (world units, an upper bound where not exact) from @a point to surface @a tag.
+/// Thread-safe and deterministic, like a SurfaceProjector.
+using SurfaceDistanceBound = std::function<double(const Vec3& point, int tag)>;
 
 } // namespace vdbmesh

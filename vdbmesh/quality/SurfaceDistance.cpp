@@ -11,7 +11,7 @@ namespace vdbmesh {
 namespace {
 
 SurfaceDistance measure(const std::vector<Vec3>& points, const std::vector<Quad>& quads, const std::vector<int>& tags,
-                        const SurfaceProjector& project, double unit)
+                        const SurfaceDistanceBound& bound, double unit)
 {
     // Each boundary vertex's tag: its first quad's (kNone: not on the boundary).
     constexpr int kNone = std::numeric_limits<int>::min();
@@ -20,10 +20,10 @@ SurfaceDistance measure(const std::vector<Vec3>& points, const std::vector<Quad>
         for (Index v : quads[q])
             if (v < points.size() && tagOf[v] == kNone) tagOf[v] = q < tags.size() ? tags[q] : 0;
     std::vector<double> distance(points.size(), -1.0);
-    if (project)
+    if (bound)
         tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size()), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t v = r.begin(); v != r.end(); ++v)
-                if (tagOf[v] != kNone) distance[v] = (project(points[v], tagOf[v]) - points[v]).length() / unit;
+                if (tagOf[v] != kNone) distance[v] = bound(points[v], tagOf[v]) / unit;
         });
     SurfaceDistance d;
     double sum = 0;
@@ -43,14 +43,14 @@ SurfaceDistance measure(const std::vector<Vec3>& points, const std::vector<Quad>
 
 } // namespace
 
-SurfaceDistance surfaceDistance(const HexMesh& mesh, const SurfaceProjector& project, double unit)
+SurfaceDistance surfaceDistance(const HexMesh& mesh, const SurfaceDistanceBound& distance, double unit)
 {
-    return measure(mesh.points, mesh.boundary, mesh.boundaryTags, project, unit);
+    return measure(mesh.points, mesh.boundary, mesh.boundaryTags, distance, unit);
 }
 
-SurfaceDistance surfaceDistance(const QuadMesh& mesh, const SurfaceProjector& project, double unit)
+SurfaceDistance surfaceDistance(const QuadMesh& mesh, const SurfaceDistanceBound& distance, double unit)
 {
-    return measure(mesh.points, mesh.quads, mesh.tags, project, unit);
+    return measure(mesh.points, mesh.quads, mesh.tags, distance, unit);
 }
 
 std::string formatSurfaceDistance(const SurfaceDistance& d)

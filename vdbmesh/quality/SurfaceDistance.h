@@ -19,10 +19,11 @@ struct SurfaceDistance {
 };
 
 /// The distance of each boundary vertex (a vertex of a boundary quad; every vertex of a quad
-/// mesh) to its surface, |project(p, tag) - p| / @a unit, with tag the first quad's of the
-/// vertex. Measured in parallel, summed in vertex order: the same for any thread count.
-SurfaceDistance surfaceDistance(const HexMesh& mesh, const SurfaceProjector& project, double unit);
-SurfaceDistance surfaceDistance(const QuadMesh& mesh, const SurfaceProjector& project, double unit);
+/// mesh) to its surface, distance(p, tag) / @a unit, with tag the first quad's of the vertex.
+/// Measured in parallel, summed in vertex order: the same for any thread count. Nothing is
+/// measured without a distance function.
+SurfaceDistance surfaceDistance(const HexMesh& mesh, const SurfaceDistanceBound& distance, double unit);
+SurfaceDistance surfaceDistance(const QuadMesh& mesh, const SurfaceDistanceBound& distance, double unit);
 
 /// "boundary distance to its surface (voxels): mean 0.012, max 0.31 at (x, y, z), 0 of 1234
 /// vertices farther than 1"

@@ -65,6 +65,16 @@ namespace vdbmesh {
 /// as makeDomain does. A tag outside the domain's surfaces returns the point unchanged.
 SurfaceProjector isosurfaceProjector(const Volume& volume, const ContourOptions& options);
 
+/// An upper bound on the distance (world units) from a point to surface @a tag of the same
+/// domain: how far isosurfaceProjector moves it, if it gets onto the surface; or, on a grid and
+/// where that is more than a tenth of a voxel (or did not reach it), the distance to the
+/// nearest point where a voxel edge up to 6 voxels around crosses the surface (along an edge
+/// the interpolant is linear: such a point is on it), if nearer. The projector follows the
+/// gradient, which past a thin sheet of a scan can lead to a farther one, or nowhere beyond a
+/// level set's band. Where neither finds the surface, the search's radius: a lower bound
+/// there. Thread-safe. 0 for a tag outside the domain's surfaces.
+SurfaceDistanceBound isosurfaceDistance(const Volume& volume, const ContourOptions& options);
+
 struct BufferLayerOptions {
     /// The inner twin of a boundary vertex sits this fraction of the local element size (mean
     /// length of the boundary edges at the vertex) inside, along the inward vertex normal
