@@ -41,6 +41,9 @@ row sphere-roi -sphere voxel=0.012 -hex err=roi roi=sphere:0.7,0,0,0.5
 row torus-feature -torus voxel=0.012 -hex err=feature eps=0.2
 [ -f "$cad" ] && row cad-component8 -read "$cad" dim=64 -hex
 [ -f "$mri" ] && row mri-level1 -read "$mri" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=1
+# The scan at the level the topology test picks (level 0: level 1 would change it), as a user
+# running `-hex -smooth` gets it.
+[ -f "$mri" ] && row mri-auto -read "$mri" dims=128,128,84 offset=62 type=uint8 iso=60 -hex
 # The scan adaptive: level 2 refined where its feature error exceeds 0.3 voxel.
 [ -f "$mri" ] && row mri-adaptive -read "$mri" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=2 err=feature eps=0.3
 exit 0
