@@ -62,6 +62,35 @@ TEST(Projector, FarBeyondTheBandStaysPut)
     EXPECT_LE(std::abs(end.length() - params.radius), std::abs(start.length() - params.radius) + 1e-12);
 }
 
+// Where a scan's gradient is weak, a full Newton step g / |grad g| reaches far: here 20 voxels,
+// past the near sheet to a plateau just above the isovalue, where |g| is smaller, so the
+// halving test took it. Steps of at most half a voxel walk onto the near sheet instead.
+TEST(Projector, WeakGradientsDoNotJumpPastTheNearSheet)
+{
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    auto acc = grid->getAccessor();
+    for (int x = 0; x <= 40; ++x)
+        for (int y = -3; y <= 3; ++y)
+            for (int z = -3; z <= 3; ++z) {
+                // A gentle ramp (0.5 per voxel) up to a one-voxel sheet at x = 10..11, then a
+                // plateau at 52, two above the isovalue 50.
+                const float f = x < 10 ? 36.0f + 0.5f * float(x) : x <= 11 ? 100.0f : 52.0f;
+                acc.setValue(openvdb::Coord(x, y, z), f);
+            }
+    Volume volume;
+    volume.grid = grid;
+    volume.iso = 50.0;
+    volume.inside = Inside::Above;
+    volume.source = "ramp and sheet";
+    const SurfaceProjector project = isosurfaceProjector(volume, ContourOptions{});
+    // From x = 8.2 (value 40.1) the surface is where the interpolant between x = 9 (40.5) and
+    // x = 10 (100) meets 50.
+    const Vec3 end = project(Vec3(8.2, 0.0, 0.0), 0);
+    EXPECT_NEAR(end.x(), 9.0 + 9.5 / 59.5, 1e-3);
+    EXPECT_NEAR(end.y(), 0.0, 1e-9);
+    EXPECT_NEAR(end.z(), 0.0, 1e-9);
+}
+
 // isosurfaceDistance on the sphere's level set: the distance of points off it by known amounts,
 // within the band (the projection), beyond it (the projector stays put: the voxel edges that
 // cross the surface nearby tell), and far beyond (nothing crosses within the search: its
