@@ -36,14 +36,25 @@ sys.exit(0 if ok else 1)
 PY
 fi
 
-# -quality also says how far the boundary is from the isosurface it was meshed from: on the
-# contoured sphere, every boundary vertex was projected onto it (within 0.05 voxel on average,
-# issue 5's bound).
-dist=$(sed -n 's/^boundary distance to its surface (voxels): mean \([0-9.e+-]*\), max .*, \([0-9]*\) of \([0-9]*\) vertices farther than 1$/\1 \2 \3/p' "$T/quality.txt")
-[ -n "$dist" ] || fail "-quality did not report the boundary's distance: $(cat "$T/quality.txt")"
-read -r mean beyond count <<<"$dist"
-awk -v m="$mean" 'BEGIN { exit !(m < 0.05) }' || fail "boundary mean distance $mean voxel, expected under 0.05"
-[ "$beyond" = 0 ] && [ "$count" -gt 1000 ] || fail "boundary distance: $beyond of $count vertices beyond a voxel"
+# -quality also says how far the boundary is from the isosurface it was meshed from: within
+# 0.05 voxel on average (issue 5's bound), no vertex beyond a voxel. checkDistance FILE WHAT.
+checkDistance() {
+    local dist mean beyond count
+    dist=$(sed -n 's/^boundary distance to its surface (voxels): mean \([0-9.e+-]*\), max .*, \([0-9]*\) of \([0-9]*\) vertices farther than 1$/\1 \2 \3/p' "$1")
+    [ -n "$dist" ] || fail "$2: -quality did not report the boundary's distance: $(cat "$1")"
+    read -r mean beyond count <<<"$dist"
+    awk -v m="$mean" 'BEGIN { exit !(m < 0.05) }' || fail "$2: boundary mean distance $mean voxel, expected under 0.05"
+    [ "$beyond" = 0 ] && [ "$count" -gt 1000 ] || fail "$2: boundary distance: $beyond of $count vertices beyond a voxel"
+}
+# The contoured sphere: every boundary vertex was projected onto it.
+checkDistance "$T/quality.txt" "contoured sphere"
+# The other domains: the exterior's isosurface and outer sphere as contoured, the interval's
+# two isosurfaces (3 voxels apart) after smoothing.
+"$VDBMESH" -sphere voxel=0.1 -hex level=0 region=exterior -quality >"$T/exterior.txt" || fail "exterior -quality exited $?"
+checkDistance "$T/exterior.txt" "exterior"
+"$VDBMESH" -sphere voxel=0.1 -hex level=0 region=interval iso=-0.15 iso2=0.15 -smooth -quality >"$T/interval.txt" ||
+    fail "interval -smooth -quality exited $?"
+checkDistance "$T/interval.txt" "smoothed interval"
 
 # The default level=auto picks a level for every region and says which.
 for region in "region=exterior" "region=interval iso=-0.04 iso2=0.04"; do
