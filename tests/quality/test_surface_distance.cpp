@@ -94,5 +94,10 @@ TEST(SurfaceDistance, QuadMeshesMeasureEveryVertexOnItsQuadsSurface)
     EXPECT_NEAR(d.mean, (0.1 + 0.2 + 0.0 + 0.3 + 0.0 + 0.0) / 6, 1e-12);
     EXPECT_NEAR(d.max, 0.3, 1e-12);
     EXPECT_EQ(d.farthest, Vec3(0, 1, 0.3));
-    EXPECT_NE(formatSurfaceDistance(d).find("mean 0.1, max 0.3"), std::string::npos) << formatSurfaceDistance(d);
+    EXPECT_NE(formatSurfaceDistance(d).find("mean 0.1, max 0.3 at (0, 1, 0.3), 0 of 6 vertices farther than 1"),
+              std::string::npos)
+        << formatSurfaceDistance(d);
+    // On the surface everywhere: no farthest vertex to name.
+    const SurfaceDistance none = surfaceDistance(q, [](const Vec3&, int) { return 0.0; }, 1.0);
+    EXPECT_EQ(formatSurfaceDistance(none), "boundary distance to its surface (voxels): mean 0, max 0, 0 of 6 vertices farther than 1\n");
 }

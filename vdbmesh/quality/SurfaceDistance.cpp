@@ -56,9 +56,11 @@ SurfaceDistance surfaceDistance(const QuadMesh& mesh, const SurfaceDistanceBound
 std::string formatSurfaceDistance(const SurfaceDistance& d)
 {
     std::ostringstream s;
-    s << std::setprecision(3) << "boundary distance to its surface (voxels): mean " << d.mean << ", max " << d.max
-      << " at (" << std::setprecision(4) << d.farthest[0] << ", " << d.farthest[1] << ", " << d.farthest[2] << "), "
-      << d.beyondOne << " of " << d.vertices << " vertices farther than 1\n";
+    s << std::setprecision(3) << "boundary distance to its surface (voxels): mean " << d.mean << ", max " << d.max;
+    // Where every vertex is on its surface, no vertex is the farthest.
+    if (d.max > 0)
+        s << " at (" << std::setprecision(4) << d.farthest[0] << ", " << d.farthest[1] << ", " << d.farthest[2] << ")";
+    s << ", " << d.beyondOne << " of " << d.vertices << " vertices farther than 1\n";
     return s.str();
 }
 
