@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <initializer_list>
 
 using namespace vdbmesh;
@@ -31,6 +32,23 @@ void expectLandsOnTheSphere(const Vec3& direction, std::initializer_list<double>
         EXPECT_NEAR(end.length(), kRadius, 0.02 * kVoxel) << voxels << " voxels off";
         EXPECT_LT((end - unit * kRadius).length(), spread * kVoxel) << voxels << " voxels off";
     }
+}
+
+/// A scan-like volume (material above iso 50) that varies along x only: value(x) on the voxels
+/// x = 0..@a xMax, y and z in [-3, 3].
+Volume scanAlongX(int xMax, const std::function<float(int)>& value, const char* name)
+{
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    auto acc = grid->getAccessor();
+    for (int x = 0; x <= xMax; ++x)
+        for (int y = -3; y <= 3; ++y)
+            for (int z = -3; z <= 3; ++z) acc.setValue(openvdb::Coord(x, y, z), value(x));
+    Volume volume;
+    volume.grid = grid;
+    volume.iso = 50.0;
+    volume.inside = Inside::Above;
+    volume.source = name;
+    return volume;
 }
 
 } // namespace
@@ -67,21 +85,10 @@ TEST(Projector, FarBeyondTheBandStaysPut)
 // halving test took it. Steps of at most half a voxel walk onto the near sheet instead.
 TEST(Projector, WeakGradientsDoNotJumpPastTheNearSheet)
 {
-    auto grid = openvdb::FloatGrid::create(0.0f);
-    auto acc = grid->getAccessor();
-    for (int x = 0; x <= 40; ++x)
-        for (int y = -3; y <= 3; ++y)
-            for (int z = -3; z <= 3; ++z) {
-                // A gentle ramp (0.5 per voxel) up to a one-voxel sheet at x = 10..11, then a
-                // plateau at 52, two above the isovalue 50.
-                const float f = x < 10 ? 36.0f + 0.5f * float(x) : x <= 11 ? 100.0f : 52.0f;
-                acc.setValue(openvdb::Coord(x, y, z), f);
-            }
-    Volume volume;
-    volume.grid = grid;
-    volume.iso = 50.0;
-    volume.inside = Inside::Above;
-    volume.source = "ramp and sheet";
+    // A gentle ramp (0.5 per voxel) up to a one-voxel sheet at x = 10..11, then a plateau at 52,
+    // two above the isovalue 50.
+    const Volume volume = scanAlongX(
+        40, [](int x) { return x < 10 ? 36.0f + 0.5f * float(x) : x <= 11 ? 100.0f : 52.0f; }, "ramp and sheet");
     const SurfaceProjector project = isosurfaceProjector(volume, ContourOptions{});
     // From x = 8.2 (value 40.1) the surface is where the interpolant between x = 9 (40.5) and
     // x = 10 (100) meets 50.
@@ -122,19 +129,9 @@ TEST(Projector, DistanceBoundToTheSphere)
 // voxels away whatever the gradient says; the bound is never below the true distance.
 TEST(Projector, DistanceBoundFindsTheNearerSheet)
 {
-    auto grid = openvdb::FloatGrid::create(0.0f);
-    auto acc = grid->getAccessor();
-    for (int x = 0; x <= 24; ++x)
-        for (int y = -4; y <= 4; ++y)
-            for (int z = -4; z <= 4; ++z) {
-                const float sheet = (x == 10 || x == 14) ? 100.0f : 0.0f;
-                acc.setValue(openvdb::Coord(x, y, z), sheet + 2.0f * float(x)); // slope toward x = 14
-            }
-    Volume volume;
-    volume.grid = grid;
-    volume.iso = 50.0;
-    volume.inside = Inside::Above;
-    volume.source = "two sheets";
+    // Sheets of 100 on a slope of 2 per voxel toward x = 14.
+    const Volume volume = scanAlongX(
+        24, [](int x) { return ((x == 10 || x == 14) ? 100.0f : 0.0f) + 2.0f * float(x); }, "two sheets");
     const SurfaceDistanceBound distance = isosurfaceDistance(volume, ContourOptions{});
     // Value 2x + 100 on a sheet: the iso 50 crossings are where the interpolant meets 50 between
     // x = 9 (18) and 10 (120), x = 10 (120) and 11 (22), x = 13 (26) and 14 (128), 14 and 15 (30).
