@@ -114,10 +114,6 @@ bool searchTowardBand(const contour::DomainSampler& sampler, const contour::Doma
     return false;
 }
 
-} // namespace
-
-namespace {
-
 std::shared_ptr<ProjectorState> makeState(const Volume& volume, const ContourOptions& options)
 {
     auto state = std::make_shared<ProjectorState>();

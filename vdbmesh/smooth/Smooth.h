@@ -57,7 +57,8 @@ namespace vdbmesh {
 /// A projector onto the bounding surfaces of the domain that contourHexes / contourQuads mesh
 /// for @a volume and @a options (tag j = the j-th surface of that domain: the isosurface, the
 /// second isovalue, the outer sphere). A few steps x <- x - g(x) grad g / |grad g|^2 on the
-/// trilinear interpolant of the grid (exact for the sphere); from beyond a level set's narrow
+/// trilinear interpolant of the grid (exact for the sphere), each at most half a voxel long (a
+/// scan's weak gradient made full steps jump across thin sheets); from beyond a level set's narrow
 /// band (an interpolation stencil touching an inactive voxel), where the interpolant is flat,
 /// it first searches its way to the band (up to 4 voxels per search, 3 searches; a coarse
 /// level's vertex can lie half a cell off). Scans never search. The projector keeps the grid
