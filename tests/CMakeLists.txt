@@ -38,3 +38,15 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()
+
+# deal.II as a client (tests/e2e/dealii): built and run where deal.II is installed (setup.sh
+# installs it). deal_ii_setup_target gives the program deal.II's own flags and libraries.
+find_package(deal.II 9.3 QUIET HINTS /usr/share/cmake/deal.II)
+if(deal.II_FOUND)
+  add_executable(dealii_client e2e/dealii/dealii_client.cpp)
+  deal_ii_setup_target(dealii_client)
+  add_test(NAME e2e.dealii COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/dealii/run.sh
+           $<TARGET_FILE:vdbmesh_cli> $<TARGET_FILE:dealii_client>)
+else()
+  message(STATUS "deal.II not found: the deal.II client test is not built")
+endif()

@@ -60,7 +60,7 @@ TEST(Calculix, PatchTestOnDistortedHexBlock)
     const std::string inp = readText(dir.file("mesh.inp"));
     const std::set<int> boundary = nodeSet(inp, "ISOSURFACE");
     ASSERT_EQ(boundary.size(), 64u - 8u) << "the boundary NSET has every boundary node";
-    EXPECT_NE(inp.find("*SURFACE, TYPE=ELEMENT, NAME=ISOSURFACE"), std::string::npos);
+    EXPECT_NE(inp.find("*SURFACE, TYPE=ELEMENT, NAME=ISOSURFACE_1\n"), std::string::npos);
 
     std::ostringstream job;
     job << std::setprecision(17);
@@ -71,7 +71,7 @@ TEST(Calculix, PatchTestOnDistortedHexBlock)
         for (int d = 1; d <= 3; ++d) job << id << ", " << d << ", " << d << ", " << u[d - 1] << '\n';
     }
     // The surface is usable too: a zero pressure on it must be accepted and change nothing.
-    job << "*DLOAD\nISOSURFACE, P, 0.\n";
+    job << "*DLOAD\nISOSURFACE_1, P, 0.\n";
     job << "*NODE PRINT, NSET=NALL\nU\n*END STEP\n";
     writeText(dir.file("job.inp"), job.str());
 

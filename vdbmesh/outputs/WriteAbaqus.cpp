@@ -4,8 +4,10 @@
 ///
 /// Hex mesh: `*NODE, NSET=NALL`, `*ELEMENT, TYPE=C3D8, ELSET=VOLUME` (C3D8's node order is ours),
 /// then per boundary surface tag an `*NSET` of its nodes, one `*ELSET` per element face id
-/// (<NAME>_S1 ... <NAME>_S6) and a `*SURFACE, TYPE=ELEMENT, NAME=<NAME>` made of them. The face id
-/// of each boundary quad is found by matching its sorted node ids against the faces of every hex.
+/// (<NAME>_S1 ... <NAME>_S6) and a `*SURFACE, TYPE=ELEMENT, NAME=<NAME>_<tag + 1>` made of them
+/// (ISOSURFACE_1: deal.II reads the name's digits as the boundary id, so surfaceSetName leaves
+/// out <NAME>'s own). The face id of each boundary quad is found by matching its sorted node ids
+/// against the faces of every hex.
 /// Quad mesh: `*ELEMENT, TYPE=S4, ELSET=SURFACE`, then per tag an `*NSET` and an `*ELSET`.
 /// Node and element ids are 1-based; set lists hold at most 16 ids per line and stay well below
 /// the 132 characters CalculiX reads per line.
@@ -53,6 +55,20 @@ public:
 private:
     std::set<std::string> mUsed;
 };
+
+/// The *SURFACE name of set name @a name with boundary id @a id: its letters and single
+/// underscores, then _<id>. deal.II (GridIn::read_abaqus) reads all the digits of a surface's
+/// name as its boundary id, so the name holds no other digits (ISOSURFACE__0_1, an interval's
+/// isovalue -0.1, gives ISOSURFACE_1).
+std::string surfaceSetName(const std::string& name, int id)
+{
+    std::string out;
+    for (char c : name)
+        if (!std::isdigit(static_cast<unsigned char>(c)) && !(c == '_' && (out.empty() || out.back() == '_')))
+            out += c;
+    while (!out.empty() && out.back() == '_') out.pop_back();
+    return (out.empty() ? std::string("SURFACE") : out) + "_" + std::to_string(id);
+}
 
 /// Writes 1-based ids, at most 16 per line and at most ~120 characters per line (CalculiX
 /// reads 132 characters of a line).
@@ -205,7 +221,8 @@ void writeAbaqus(AtomicFile& file, const HexMesh& mesh)
             os << "*ELSET, ELSET=" << name << "_S" << f << '\n';
             writeIdList(os, byFace[f]);
         }
-        os << "*SURFACE, TYPE=ELEMENT, NAME=" << name << '\n';
+        // Boundary id tag + 1, as the .msh's physical group and the .mesh's reference.
+        os << "*SURFACE, TYPE=ELEMENT, NAME=" << surfaceSetName(name, group.first + 1) << '\n';
         for (int f = 1; f <= 6; ++f)
             if (!byFace[f].empty()) os << name << "_S" << f << ", S" << f << '\n';
         file.check();
