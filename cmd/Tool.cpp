@@ -370,9 +370,10 @@ void Tool::reportAdapt(const AdaptReport& r)
 
 void Tool::reportContour(const ContourReport& report)
 {
-    // Repairs change the topology the user asked for, so they are always reported.
+    // Repairs change the topology the user asked for, so they are always reported, as warnings are.
     for (const auto& note : report.notes) {
-        if (mVerbose || mentionsRepair(note) || note.rfind("level=auto", 0) == 0) mNotes.push_back(note);
+        if (mVerbose || mentionsRepair(note) || note.rfind("level=auto", 0) == 0 || note.rfind("WARNING", 0) == 0)
+            mNotes.push_back(note);
     }
     if (mVerbose) {
         std::ostringstream line;

@@ -102,4 +102,12 @@ grep -Eq "^vdbmesh: peak resident memory [0-9]+\.[0-9]{2} GiB$" "$T/verbose.txt"
 grep -Eq "^vdbmesh: -smooth: stage times: buffer layer [0-9.]* s, .*untangle [0-9.]* s, .*shape [0-9.]* s, worst-first [0-9.]* s, .* \([0-9]+ optimization passes\)$" "$T/smooth.txt" ||
     fail "-verbose printed no per-phase times for -smooth: $(grep 'stage times' "$T/smooth.txt")"
 
+# An isovalue within a voxel of a level set's narrow-band edge (a 3-voxel band: values stop at
+# +-0.3 at voxel 0.1) is warned about, once, without -verbose; one inside the band is not.
+"$VDBMESH" -sphere voxel=0.1 -hex region=interval iso=-0.25 iso2=0.1 2>"$T/band.txt" >/dev/null
+[ "$(grep -c "WARNING: iso=-0.25 lies within a voxel of the level set's narrow-band edge" "$T/band.txt")" = 1 ] ||
+    fail "no single band-edge warning for iso=-0.25: $(cat "$T/band.txt")"
+"$VDBMESH" -sphere voxel=0.1 -quad iso=0.15 2>"$T/band.txt" >/dev/null
+grep -q WARNING "$T/band.txt" && fail "a band-edge warning for iso=0.15: $(cat "$T/band.txt")"
+
 echo "cli_pipeline: all checks passed"

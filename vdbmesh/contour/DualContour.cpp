@@ -13,7 +13,9 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <sstream>
 
 namespace vdbmesh {
@@ -35,6 +37,26 @@ void noCrossing(const Domain& domain, const Volume& volume)
     throw InputError(volume.source, os.str());
 }
 
+/// A level set's values stop at +-background past its narrow band. Where an isovalue lies within
+/// a voxel of that edge, its crossings' normals come from clamped values (a sphere's iso=-0.3
+/// with a 3-voxel band at voxel 0.1: the inner surface moved by 0.08, a tenth of its radius), so
+/// the report says so, once.
+void noteBandEdge(const Domain& domain, const Volume& volume, ContourReport& report)
+{
+    if (volume.grid->getGridClass() != openvdb::GRID_LEVEL_SET) return;
+    const double band = std::abs(double(volume.grid->background())), voxel = voxelSize(volume);
+    for (const Term& term : domain.terms) {
+        if (term.kind != Term::Kind::Grid || !(std::abs(term.requestedIso) > band - voxel)) continue;
+        std::ostringstream os;
+        os << "WARNING: iso=" << term.requestedIso << " lies within a voxel of the level set's narrow-band edge "
+           << "(its values stop at +-" << band << ", " << band / voxel << " voxels): the surface there follows "
+           << "clamped values; choose |iso| <= " << std::max(0.0, band - voxel)
+           << ", or a level set with a wider band (width= where vdbmesh converts one)";
+        if (std::find(report.notes.begin(), report.notes.end(), os.str()) == report.notes.end())
+            report.notes.push_back(os.str());
+    }
+}
+
 /// The stages both meshes share: points, repair, cells, vertices, boundary quads.
 struct Contour {
     Domain domain;
@@ -51,6 +73,7 @@ Contour runContour(const Volume& volume, const ContourOptions& options, bool hex
     const ContourOptions chosen = resolveLevel(volume, options, hexMesh, &report);
     StageClock clock(&report.times);
     c.domain = makeDomain(volume, chosen, hexMesh);
+    noteBandEdge(c.domain, volume, report);
     c.points = materialPoints(c.domain, hexMesh ? Voxelize::All : Voxelize::Boundary);
     report.level = chosen.level;
     clock.mark("material points");
