@@ -166,20 +166,7 @@ Volume readItk(const std::string& path, const ReadOptions& options)
     builder.requireFinite(path, "fix the data");
     auto transform = imageTransform(*image, region.GetIndex());
     image = nullptr; // free the dense buffer before the grid is finished
-    const Inside inside = options.inside.value_or(Inside::Above);
-    auto grid = builder.finish(
-        internal::exteriorBackground(builder.minValue(), builder.maxValue(), inside));
-    grid->setName(std::filesystem::path(path).filename().string());
-    grid->setGridClass(openvdb::GRID_UNKNOWN);
-    grid->setTransform(transform);
-
-    Volume volume;
-    volume.grid = grid;
-    volume.iso = options.iso;
-    volume.inside = inside;
-    volume.source = path;
-    volume.name = grid->getName();
-    return volume;
+    return internal::scanVolume(builder, options, transform, std::filesystem::path(path).filename().string(), path);
 }
 
 } // namespace vdbmesh

@@ -188,20 +188,8 @@ Volume readRaw(const std::string& path, const ReadOptions& options)
     }
     builder.requireFinite(path, "fix the data, or check type= and endian=");
 
-    const Inside inside = options.inside.value_or(Inside::Above);
-    auto grid = builder.finish(
-        internal::exteriorBackground(builder.minValue(), builder.maxValue(), inside));
-    grid->setTransform(internal::axisAlignedTransform(spacing, origin));
-    grid->setGridClass(openvdb::GRID_UNKNOWN);
-    grid->setName(std::filesystem::path(path).stem().string());
-
-    Volume volume;
-    volume.grid = grid;
-    volume.iso = options.iso;
-    volume.inside = inside;
-    volume.source = path;
-    volume.name = grid->getName();
-    return volume;
+    return internal::scanVolume(builder, options, internal::axisAlignedTransform(spacing, origin),
+                                std::filesystem::path(path).stem().string(), path);
 }
 
 } // namespace vdbmesh

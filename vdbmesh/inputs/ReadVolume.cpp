@@ -181,6 +181,23 @@ float exteriorBackground(float minValue, float maxValue, Inside inside)
     return inside == Inside::Above ? minValue : maxValue;
 }
 
+Volume scanVolume(DenseToGrid& builder, const ReadOptions& options, openvdb::math::Transform::Ptr transform,
+                  const std::string& name, const std::string& path)
+{
+    const Inside inside = options.inside.value_or(Inside::Above);
+    auto grid = builder.finish(exteriorBackground(builder.minValue(), builder.maxValue(), inside));
+    grid->setTransform(transform);
+    grid->setGridClass(openvdb::GRID_UNKNOWN);
+    grid->setName(name);
+    Volume volume;
+    volume.grid = grid;
+    volume.iso = options.iso;
+    volume.inside = inside;
+    volume.source = path;
+    volume.name = name;
+    return volume;
+}
+
 openvdb::math::Transform::Ptr axisAlignedTransform(const Vec3& spacing, const Vec3& origin)
 {
     openvdb::math::MapBase::Ptr map;

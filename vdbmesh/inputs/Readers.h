@@ -114,6 +114,11 @@ private:
 /// isosurface closes at the box boundary: the darkest sample for bright-inside scans.
 float exteriorBackground(float minValue, float maxValue, Inside inside);
 
+/// A scan's volume from its samples: @a builder's grid, with exteriorBackground outside the
+/// sampled box, no grid class, @a transform and @a name; the isovalue, if any, from @a options.
+Volume scanVolume(DenseToGrid& builder, const ReadOptions& options, openvdb::math::Transform::Ptr transform,
+                  const std::string& name, const std::string& path);
+
 /// Transform that puts index (i, j, k) at @a origin + (i, j, k) * @a spacing; isotropic
 /// spacing gets the uniform map, which OpenVDB's level set tools require.
 openvdb::math::Transform::Ptr axisAlignedTransform(const Vec3& spacing, const Vec3& origin);

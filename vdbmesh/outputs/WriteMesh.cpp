@@ -118,6 +118,25 @@ void checkArrays(const std::string& path, const std::vector<DataArray>& arrays, 
     }
 }
 
+/// Writes @a mesh as @a format (not Exodus: its library writes by name) through a temporary
+/// that is renamed when complete; the surface-only formats take @a surface().
+template <typename MeshT, typename SurfaceOf>
+void writeThroughTemporary(const std::string& path, Format format, const MeshT& mesh, const SurfaceOf& surface)
+{
+    AtomicFile file(path);
+    switch (format) {
+    case Format::Vtu: outputs::writeVtu(file, mesh); break;
+    case Format::Vtk: outputs::writeLegacyVtk(file, mesh); break;
+    case Format::Msh: outputs::writeGmsh(file, mesh); break;
+    case Format::Inp: outputs::writeAbaqus(file, mesh); break;
+    case Format::Medit: outputs::writeMedit(file, mesh); break;
+    case Format::Exodus: break; // the caller writes it
+    case Format::Obj: outputs::writeObj(file, surface()); break;
+    case Format::Ply: outputs::writePly(file, surface()); break;
+    }
+    file.commit();
+}
+
 } // namespace
 
 std::vector<std::string> writableExtensions(bool /*hex*/)
@@ -142,18 +161,7 @@ void writeMesh(const std::string& path, const HexMesh& mesh)
     if (format == Format::Exodus) return outputs::writeExodus(path, mesh);
 #endif
 
-    AtomicFile file(path);
-    switch (format) {
-    case Format::Vtu: outputs::writeVtu(file, mesh); break;
-    case Format::Vtk: outputs::writeLegacyVtk(file, mesh); break;
-    case Format::Msh: outputs::writeGmsh(file, mesh); break;
-    case Format::Inp: outputs::writeAbaqus(file, mesh); break;
-    case Format::Medit: outputs::writeMedit(file, mesh); break;
-    case Format::Exodus: break; // written above
-    case Format::Obj: outputs::writeObj(file, boundarySurface(mesh)); break;
-    case Format::Ply: outputs::writePly(file, boundarySurface(mesh)); break;
-    }
-    file.commit();
+    writeThroughTemporary(path, format, mesh, [&mesh]() { return boundarySurface(mesh); });
 }
 
 void writeMesh(const std::string& path, const QuadMesh& mesh)
@@ -169,18 +177,7 @@ void writeMesh(const std::string& path, const QuadMesh& mesh)
     if (format == Format::Exodus) return outputs::writeExodus(path, mesh);
 #endif
 
-    AtomicFile file(path);
-    switch (format) {
-    case Format::Vtu: outputs::writeVtu(file, mesh); break;
-    case Format::Vtk: outputs::writeLegacyVtk(file, mesh); break;
-    case Format::Msh: outputs::writeGmsh(file, mesh); break;
-    case Format::Inp: outputs::writeAbaqus(file, mesh); break;
-    case Format::Medit: outputs::writeMedit(file, mesh); break;
-    case Format::Exodus: break; // written above
-    case Format::Obj: outputs::writeObj(file, mesh); break;
-    case Format::Ply: outputs::writePly(file, mesh); break;
-    }
-    file.commit();
+    writeThroughTemporary(path, format, mesh, [&mesh]() -> const QuadMesh& { return mesh; });
 }
 
 } // namespace vdbmesh
