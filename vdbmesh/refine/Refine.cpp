@@ -761,6 +761,28 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
 }
 
 /// Points and where the projector moves them: vertex ids (or new-point numbers), their targets.
+/// @a old followed by the new points at their template positions, each the weighted sum of
+/// its stencil (@a stencilOf(record)), into @a points; each new point's surface tag
+/// (@a tagOf(record), -1 inside) into @a newTags.
+template <typename StencilOf, typename TagOf>
+void placeNewPoints(const std::vector<Vec3>& old, const NewPoints& fresh, const StencilOf& stencilOf,
+                    const TagOf& tagOf, std::vector<Vec3>& points, FilledArray<int>& newTags)
+{
+    const size_t nPoints = old.size(), nNew = fresh.size();
+    reserveLarge(points, nPoints + nNew);
+    points.assign(old.begin(), old.end());
+    points.resize(nPoints + nNew);
+    resizeLarge(newTags, nNew);
+    forEachIndex(nNew, [&](size_t i) {
+        const PointRecord rec = fresh.record(i);
+        const Stencil stencil = stencilOf(rec);
+        Vec3 p(0.0);
+        for (int k = 0; k < stencil.size; ++k) p += stencil.weights[k] * old[stencil.ids[k]];
+        newTags[i] = tagOf(rec);
+        points[nPoints + i] = p;
+    });
+}
+
 struct OnSurface {
     std::vector<size_t> points;
     FilledArray<Vec3> targets;
@@ -919,26 +941,18 @@ HexMesh refineHexes(const HexMesh& mesh, std::vector<char>& flags, const Surface
     // Positions and tags of the new points, then the projections of those on the boundary.
     HexMesh out;
     out.surfaces = mesh.surfaces;
-    reserveLarge(out.points, nPoints + nNew);
-    out.points.assign(mesh.points.begin(), mesh.points.end());
-    out.points.resize(nPoints + nNew);
     FilledArray<int> newTags;
-    resizeLarge(newTags, nNew);
-    forEachIndex(nNew, [&](size_t i) {
-        const PointRecord rec = fresh.record(i);
-        const Stencil stencil = hexStencil(rec, mesh.hexes);
-        Vec3 p(0.0);
-        for (int k = 0; k < stencil.size; ++k) p += stencil.weights[k] * mesh.points[stencil.ids[k]];
-        int tag = -1;
-        if (rec.key.kind == kEdgeKey) {
-            tag = edgeTags.find(rec.key.a, rec.key.b);
-        } else if (rec.key.kind == kFaceKey) {
-            auto it = faceTags.find(rec.key.a, rec.key.b, rec.key.c);
-            if (it != faceTags.entries.end()) tag = std::get<3>(*it);
-        }
-        newTags[i] = tag;
-        out.points[nPoints + i] = p;
-    });
+    placeNewPoints(
+        mesh.points, fresh, [&](const PointRecord& rec) { return hexStencil(rec, mesh.hexes); },
+        [&](const PointRecord& rec) {
+            if (rec.key.kind == kEdgeKey) return edgeTags.find(rec.key.a, rec.key.b);
+            if (rec.key.kind == kFaceKey) {
+                auto it = faceTags.find(rec.key.a, rec.key.b, rec.key.c);
+                if (it != faceTags.entries.end()) return std::get<3>(*it);
+            }
+            return -1;
+        },
+        out.points, newTags);
     const OnSurface onSurface = projectOntoSurfaces(out.points, nPoints, newTags, project);
     clock.mark("new points");
 
@@ -1059,19 +1073,13 @@ QuadMesh refineQuads(const QuadMesh& mesh, const std::vector<char>& flags,
 
     QuadMesh out;
     out.surfaces = mesh.surfaces;
-    reserveLarge(out.points, nPoints + nNew);
-    out.points.assign(mesh.points.begin(), mesh.points.end());
-    out.points.resize(nPoints + nNew);
     FilledArray<int> newTags;
-    resizeLarge(newTags, nNew);
-    forEachIndex(nNew, [&](size_t i) {
-        const PointRecord rec = fresh.record(i);
-        const Stencil stencil = quadStencil(rec, mesh.quads);
-        Vec3 p(0.0);
-        for (int k = 0; k < stencil.size; ++k) p += stencil.weights[k] * mesh.points[stencil.ids[k]];
-        newTags[i] = rec.key.kind == kEdgeKey ? edgeTags.find(rec.key.a, rec.key.b) : tagOf(rec.key.a);
-        out.points[nPoints + i] = p;
-    });
+    placeNewPoints(
+        mesh.points, fresh, [&](const PointRecord& rec) { return quadStencil(rec, mesh.quads); },
+        [&](const PointRecord& rec) {
+            return rec.key.kind == kEdgeKey ? edgeTags.find(rec.key.a, rec.key.b) : tagOf(rec.key.a);
+        },
+        out.points, newTags);
     const OnSurface onSurface = projectOntoSurfaces(out.points, nPoints, newTags, project);
     clock.mark("new points");
 
