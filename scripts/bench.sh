@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Benchmarks (not part of the tests): install, build, then time contouring against OpenVDB's
-# tools::volumeToMesh on the same grids in the same process, with 1 and all threads, print the
-# per-stage times and peak memory of the largest runs, smoothing with 1 and all threads, the
-# 1 M-hex pipeline and the paper's Fig. 17 table.
-#   bash scripts/bench.sh          # radii 100 and 200, r=1000 quad surface, Fig. 17 table
-#   bash scripts/bench.sh quick    # radii 100 and 200 only
+# tools::volumeToMesh on the same grids in the same process (level-set spheres and a level set
+# made from the bunny mesh by meshToLevelSet), with 1 and all threads, print the per-stage times
+# and peak memory of the largest runs, smoothing with 1 and all threads, the 1 M-hex pipeline and
+# the paper's Fig. 17 table.
+#   bash scripts/bench.sh          # radii 100 and 200, the bunny, r=1000 quad surface, Fig. 17 table
+#   bash scripts/bench.sh quick    # radii 100 and 200 and the bunny only
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cmake --build build --target bench_contour profile_contour fig17_table vdbmesh_cli -j"$(nproc)"
 echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}' /proc/meminfo), $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
-build/tests/perf/bench_contour 100 200
+build/tests/perf/bench_contour 100 200 tests/data/surfaces/bunny.obj@400
 [ "${1:-}" = quick ] && exit 0
 echo
 # Each method once in a fresh process where it runs first (the first method of a process pays for

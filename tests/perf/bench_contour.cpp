@@ -1,8 +1,12 @@
 // Benchmark: dual contouring against OpenVDB's own tools::volumeToMesh on the same grid, in the
 // same process, with 1 and with all threads. Prints elements, seconds, elements per second and
-// the ratios. Usage: bench_contour [radius_in_voxels ...]   (default 100 200)
+// the ratios. Usage: bench_contour [radius_in_voxels | MESH@DIM ...]   (default 100 200): a
+// number is a level-set sphere of that radius (tools::createLevelSetSphere); MESH@DIM a triangle
+// mesh (.obj .ply .stl .off) made a level set by vdbmesh's reader (tools::meshToLevelSet) with
+// DIM voxels along its longest side.
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/HeapTuning.h"
+#include "vdbmesh/inputs/ReadVolume.h"
 #include "vdbmesh/inputs/Samples.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
@@ -57,65 +61,83 @@ void printStages(const std::function<void(ContourReport&)>& run)
                     100.0 * seconds / report.times.total());
 }
 
+/// The rows for one grid: volumeToMesh, our quad surface and hex meshes from @a firstHexLevel
+/// to 2, with 1 and @a all threads, each followed by its stages.
+void benchGrid(const std::string& label, const Volume& volume, int firstHexLevel, int all)
+{
+    const openvdb::FloatGrid::Ptr& grid = volume.grid;
+    std::printf("\n%s, %llu active voxels, %d hardware threads\n", label.c_str(),
+                (unsigned long long)grid->activeVoxelCount(), all);
+    std::printf("%-28s %3s %12s %10s %14s %8s\n", "stage", "thr", "elements", "seconds",
+                "elements/s", "ratio");
+    for (int threads : {1, all}) {
+        tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+        // Each run's output is kept until all runs are timed, for both methods: freeing a
+        // finished mesh is the caller's business, not the extraction's.
+        struct VdbOutput {
+            std::vector<openvdb::Vec3s> points;
+            std::vector<openvdb::Vec3I> triangles;
+            std::vector<openvdb::Vec4I> quads;
+        };
+        std::vector<VdbOutput> vdbOutputs;
+        vdbOutputs.reserve(3);
+        const double ref = timeIt([&] {
+            vdbOutputs.emplace_back();
+            VdbOutput& o = vdbOutputs.back();
+            openvdb::tools::volumeToMesh(*grid, o.points, o.triangles, o.quads, volume.iso.value_or(0.0), 0.0);
+        });
+        const Row vdb{"openvdb volumeToMesh", threads,
+                      vdbOutputs.back().quads.size() + vdbOutputs.back().triangles.size(), ref};
+        print(vdb, ref);
+        vdbOutputs.clear();
+        size_t n = 0;
+        std::vector<QuadMesh> quadOutputs;
+        quadOutputs.reserve(3);
+        const double quadTime = timeIt([&] {
+            quadOutputs.push_back(contourQuads(volume, ContourOptions{}));
+            n = quadOutputs.back().quads.size();
+        });
+        quadOutputs.clear();
+        print(Row{"vdbmesh -quad level=0", threads, n, quadTime}, ref);
+        printStages([&](ContourReport& r) { contourQuads(volume, ContourOptions{}, &r); });
+        for (int level = firstHexLevel; level <= 2; ++level) {
+            ContourOptions o;
+            o.level = level;
+            const double t = timeIt([&] { n = contourHexes(volume, o).hexes.size(); }, level == 0 ? 1 : 3);
+            print(Row{"vdbmesh -hex level=" + std::to_string(level), threads, n, t}, ref);
+            if (level == 1) printStages([&](ContourReport& r) { contourHexes(volume, o, &r); });
+        }
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
     openvdb::initialize();
     keepFreedHeapMapped(); // as the command tool does (volumeToMesh gains from it too)
-    std::vector<double> radii;
-    for (int i = 1; i < argc; ++i) radii.push_back(std::atof(argv[i]));
-    if (radii.empty()) radii = {100, 200};
+    std::vector<std::string> inputs(argv + 1, argv + argc);
+    if (inputs.empty()) inputs = {"100", "200"};
     const int all = tbb::info::default_concurrency();
 
-    for (double radius : radii) {
-        // A level-set sphere made by OpenVDB itself, voxel size 1.
-        openvdb::FloatGrid::Ptr grid =
-            openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
-        const Volume volume{grid, 0.0, Inside::Below, "sphere"};
-        std::printf("\nsphere radius %.0f voxels, %llu active voxels, %d hardware threads\n", radius,
-                    (unsigned long long)grid->activeVoxelCount(), all);
-        std::printf("%-28s %3s %12s %10s %14s %8s\n", "stage", "thr", "elements", "seconds",
-                    "elements/s", "ratio");
-        for (int threads : {1, all}) {
-            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-            // Each run's output is kept until all runs are timed, for both methods: freeing a
-            // finished mesh is the caller's business, not the extraction's.
-            struct VdbOutput {
-                std::vector<openvdb::Vec3s> points;
-                std::vector<openvdb::Vec3I> triangles;
-                std::vector<openvdb::Vec4I> quads;
-            };
-            std::vector<VdbOutput> vdbOutputs;
-            vdbOutputs.reserve(3);
-            const double ref = timeIt([&] {
-                vdbOutputs.emplace_back();
-                VdbOutput& o = vdbOutputs.back();
-                openvdb::tools::volumeToMesh(*grid, o.points, o.triangles, o.quads, 0.0, 0.0);
-            });
-            const Row vdb{"openvdb volumeToMesh", threads,
-                          vdbOutputs.back().quads.size() + vdbOutputs.back().triangles.size(), ref};
-            print(vdb, ref);
-            vdbOutputs.clear();
-            size_t n = 0;
-            std::vector<QuadMesh> quadOutputs;
-            quadOutputs.reserve(3);
-            const double quadTime = timeIt([&] {
-                quadOutputs.push_back(contourQuads(volume, ContourOptions{}));
-                n = quadOutputs.back().quads.size();
-            });
-            quadOutputs.clear();
-            print(Row{"vdbmesh -quad level=0", threads, n, quadTime}, ref);
-            printStages([&](ContourReport& r) { contourQuads(volume, ContourOptions{}, &r); });
+    for (const std::string& input : inputs) {
+        const size_t at = input.find('@');
+        if (at == std::string::npos) {
+            const double radius = std::atof(input.c_str());
+            // A level-set sphere made by OpenVDB itself, voxel size 1.
+            openvdb::FloatGrid::Ptr grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
+                float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
+            char label[64];
+            std::snprintf(label, sizeof label, "sphere radius %.0f voxels", radius);
             // Level 0 of radius 200 is 33 million hexes: minutes and gigabytes, so from 150 up
             // the hex rows start at level 1.
-            for (int level = radius < 150 ? 0 : 1; level <= 2; ++level) {
-                ContourOptions o;
-                o.level = level;
-                const double t = timeIt([&] { n = contourHexes(volume, o).hexes.size(); }, level == 0 ? 1 : 3);
-                print(Row{"vdbmesh -hex level=" + std::to_string(level), threads, n, t}, ref);
-                if (level == 1) printStages([&](ContourReport& r) { contourHexes(volume, o, &r); });
-            }
+            benchGrid(label, Volume{grid, 0.0, Inside::Below, "sphere"}, radius < 150 ? 0 : 1, all);
+        } else {
+            ReadOptions options;
+            options.dim = std::atoi(input.c_str() + at + 1);
+            const std::string path = input.substr(0, at);
+            benchGrid(path + " as a level set, " + std::to_string(*options.dim) + " voxels along its longest side",
+                      readVolume(path, options), 1, all);
         }
     }
     std::printf("\nratio = seconds / volumeToMesh seconds at the same thread count\n");
