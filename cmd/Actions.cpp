@@ -140,7 +140,7 @@ std::vector<ActionSpec> makeActions()
         {{"write", "o"}, "Write the mesh to each file (format by extension); a .txt file "
                          "gets the pipeline as a config file",
          {opt("files", T::List, "", "files to write: .vtu .vtk .msh .inp .mesh .obj .ply, .txt"),
-          geoOption()},
+          opt("ascii", T::Bool, "0", "legacy .vtk as ASCII (deal.II and MFEM read only that)"), geoOption()},
          "files"},
         {{"print"}, "List the volumes and meshes on the stack (newest first)", {}, ""},
         {{"verbose"}, "Report each action's wall time (and progress on a terminal) on stderr",

@@ -584,13 +584,15 @@ void Tool::doWrite(const ParsedAction& a)
         }
     }
     if (mDry) return;
+    WriteOptions options;
+    options.ascii = a.getBool("ascii");
     for (const auto& file : files) {
         if (isConfigFile(file)) {
             writeConfig(file);
         } else if (item->isHex) {
-            writeMesh(file, *item->hex);
+            writeMesh(file, *item->hex, options);
         } else {
-            writeMesh(file, *item->quad);
+            writeMesh(file, *item->quad, options);
         }
         mWritten.push_back(file);
     }

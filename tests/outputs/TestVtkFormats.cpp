@@ -93,7 +93,17 @@ HexMesh affineBlockWithData(bool perturb)
     return mesh;
 }
 
-class VtkFormat : public ::testing::TestWithParam<std::string> {};
+/// The parameter is the file's ending: ".vtu", ".vtk", or "ascii.vtk" for legacy VTK written
+/// as ASCII (WriteOptions::ascii).
+class VtkFormat : public ::testing::TestWithParam<std::string> {
+protected:
+    static WriteOptions options()
+    {
+        WriteOptions o;
+        o.ascii = GetParam().rfind("ascii", 0) == 0;
+        return o;
+    }
+};
 
 } // namespace
 
@@ -102,14 +112,15 @@ TEST_P(VtkFormat, HexBlockReadsBackExactly)
     TempDir dir;
     const HexMesh mesh = affineBlockWithData(false);
     const std::string path = dir.file("block" + GetParam());
-    writeMesh(path, mesh);
+    writeMesh(path, mesh, options());
     const VtkFacts f = readWithVtk(path);
     EXPECT_EQ(f.points, 27);
     EXPECT_EQ(f.cells, 8);
     EXPECT_EQ(f.types, (std::map<int, long>{{12, 8}}));
     ASSERT_EQ(f.arrays.count("cell:von%20mises"), 1u);
     EXPECT_EQ(f.arrays.at("cell:von%20mises").first, 1);
-    EXPECT_EQ(f.arrays.at("cell:von%20mises").second, mesh.cellData[0].values); // binary: exact
+    // Binary, and ASCII in round-trip digits: exact.
+    EXPECT_EQ(f.arrays.at("cell:von%20mises").second, mesh.cellData[0].values);
     ASSERT_EQ(f.arrays.count("point:displacement"), 1u);
     EXPECT_EQ(f.arrays.at("point:displacement").first, 3);
     EXPECT_EQ(f.arrays.at("point:displacement").second, mesh.pointData[0].values);
@@ -128,7 +139,7 @@ TEST_P(VtkFormat, DistortedBlockKeepsItsVolume)
     // Moving the interior node leaves the boundary, so the total volume, unchanged.
     TempDir dir;
     const std::string path = dir.file("distorted" + GetParam());
-    writeMesh(path, affineBlockWithData(true));
+    writeMesh(path, affineBlockWithData(true), options());
     const VtkFacts f = readWithVtk(path);
     EXPECT_EQ(f.cells, 8);
     EXPECT_NEAR(f.sizeSum, 8 * kAffineDet, 1e-12);
@@ -143,7 +154,7 @@ TEST_P(VtkFormat, InvertedHexHasNegativeVolume)
     Hex& h = mesh.hexes[3];
     h = {h[4], h[5], h[6], h[7], h[0], h[1], h[2], h[3]}; // top and bottom swapped
     const std::string path = dir.file("inverted" + GetParam());
-    writeMesh(path, mesh);
+    writeMesh(path, mesh, options());
     const VtkFacts f = readWithVtk(path);
     EXPECT_NEAR(f.qualityMin, -1.0, 1e-12);
 }
@@ -153,7 +164,7 @@ TEST_P(VtkFormat, CubeSurfaceWithTags)
     TempDir dir;
     const QuadMesh mesh = cubeSurface();
     const std::string path = dir.file("cube" + GetParam());
-    writeMesh(path, mesh);
+    writeMesh(path, mesh, options());
     const VtkFacts f = readWithVtk(path);
     EXPECT_EQ(f.points, 8);
     EXPECT_EQ(f.cells, 6);
@@ -163,8 +174,8 @@ TEST_P(VtkFormat, CubeSurfaceWithTags)
     EXPECT_NEAR(f.sizeSum, 6.0, 1e-12);
 }
 
-INSTANTIATE_TEST_SUITE_P(Writers, VtkFormat, ::testing::Values(".vtu", ".vtk"),
-    [](const auto& info) { return info.param.substr(1); });
+INSTANTIATE_TEST_SUITE_P(Writers, VtkFormat, ::testing::Values(".vtu", ".vtk", "ascii.vtk"),
+    [](const auto& info) { return info.param == "ascii.vtk" ? std::string("ascii_vtk") : info.param.substr(1); });
 
 TEST(SurfaceFormats, HexBoundaryAsPlyAndObjHasTheExactArea)
 {

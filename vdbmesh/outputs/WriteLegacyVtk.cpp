@@ -1,8 +1,9 @@
 /// @file WriteLegacyVtk.cpp
-/// @brief Legacy VTK (.vtk), DATASET UNSTRUCTURED_GRID, BINARY.
+/// @brief Legacy VTK (.vtk), DATASET UNSTRUCTURED_GRID, BINARY or (WriteOptions::ascii) ASCII.
 ///
 /// The legacy format's binary data is big endian by definition, with int for cell lists and
-/// types; we write points and data arrays as double. Single arrays with 1-4 components go out
+/// types; we write points and data arrays as double. ASCII writes the same values as text, one
+/// record per line, each double in the shortest form that reads back exactly. Single arrays with 1-4 components go out
 /// as SCALARS (with the default lookup table), any others together in one FIELD; a quad mesh's
 /// surface tags are the int SCALARS "surface". Names are %XX-encoded where the format forbids a
 /// character (whitespace, '%'), the way VTK's own writer does it.
@@ -20,6 +21,47 @@ namespace {
 
 constexpr bool kBig = true;
 
+/// Puts values as the file's encoding has them: big-endian binary, or text records.
+class Encoding {
+public:
+    Encoding(std::ostream& os, bool ascii) : mOs(os), mAscii(ascii) {}
+    bool ascii() const { return mAscii; }
+    void put(double v)
+    {
+        if (!mAscii) return putBinary(mOs, v, kBig);
+        separate();
+        putNumber(mOs, v);
+    }
+    void put(std::int32_t v)
+    {
+        if (!mAscii) return putBinary(mOs, v, kBig);
+        separate();
+        mOs << v;
+    }
+    /// Ends a record: a line in ASCII, nothing in binary.
+    void endRecord()
+    {
+        if (mAscii && mInRecord) mOs << '\n';
+        mInRecord = false;
+    }
+    /// Ends a block of values: the newline both encodings put after one.
+    void endBlock()
+    {
+        if (mAscii) endRecord();
+        else mOs << '\n';
+    }
+
+private:
+    void separate()
+    {
+        if (mInRecord) mOs << ' ';
+        mInRecord = true;
+    }
+    std::ostream& mOs;
+    bool mAscii;
+    bool mInRecord = false;
+};
+
 std::string encodedName(const std::string& name)
 {
     static const char* hex = "0123456789ABCDEF";
@@ -36,13 +78,17 @@ std::string encodedName(const std::string& name)
     return out;
 }
 
-void writeDoubles(std::ostream& os, const std::vector<double>& values)
+/// @a values, @a components to a record.
+void writeDoubles(Encoding& out, const std::vector<double>& values, int components)
 {
-    for (double v : values) putBinary(os, v, kBig);
-    os << '\n';
+    for (size_t i = 0; i < values.size(); ++i) {
+        out.put(values[i]);
+        if ((i + 1) % size_t(components) == 0) out.endRecord();
+    }
+    out.endBlock();
 }
 
-void writeArrays(AtomicFile& file, const std::vector<DataArray>& arrays, const char* section,
+void writeArrays(AtomicFile& file, Encoding& out, const std::vector<DataArray>& arrays, const char* section,
     size_t count, const std::vector<int>* tags)
 {
     std::ostream& os = file.stream();
@@ -50,8 +96,11 @@ void writeArrays(AtomicFile& file, const std::vector<DataArray>& arrays, const c
     os << section << ' ' << count << '\n';
     if (tags) {
         os << "SCALARS surface int 1\nLOOKUP_TABLE default\n";
-        for (size_t i = 0; i < count; ++i) putBinary(os, std::int32_t(tagOf(*tags, i)), kBig);
-        os << '\n';
+        for (size_t i = 0; i < count; ++i) {
+            out.put(std::int32_t(tagOf(*tags, i)));
+            out.endRecord();
+        }
+        out.endBlock();
     }
     std::vector<const DataArray*> fields;
     for (const auto& a : arrays) {
@@ -61,14 +110,14 @@ void writeArrays(AtomicFile& file, const std::vector<DataArray>& arrays, const c
         }
         os << "SCALARS " << encodedName(a.name) << " double " << a.components
            << "\nLOOKUP_TABLE default\n";
-        writeDoubles(os, a.values);
+        writeDoubles(out, a.values, a.components);
         file.check();
     }
     if (!fields.empty()) {
         os << "FIELD FieldData " << fields.size() << '\n';
         for (const auto* a : fields) {
             os << encodedName(a->name) << ' ' << a->components << ' ' << a->size() << " double\n";
-            writeDoubles(os, a->values);
+            writeDoubles(out, a->values, a->components);
             file.check();
         }
     }
@@ -78,43 +127,51 @@ template<size_t N>
 void writeGrid(AtomicFile& file, const char* title, const std::vector<Vec3>& points,
     const std::vector<std::array<Index, N>>& cells, std::int32_t cellType,
     const std::vector<DataArray>& pointData, const std::vector<DataArray>& cellData,
-    const std::vector<int>* tags)
+    const std::vector<int>* tags, bool ascii)
 {
     if (cells.size() * (N + 1) > size_t(std::numeric_limits<std::int32_t>::max()))
         throw InputError(file.path(), "too many cells for legacy VTK's 32-bit cell list "
                                       "(write .vtu instead)");
     std::ostream& os = file.stream();
-    os << "# vtk DataFile Version 3.0\n" << title << "\nBINARY\nDATASET UNSTRUCTURED_GRID\n";
+    Encoding out(os, ascii);
+    os << "# vtk DataFile Version 3.0\n" << title << (ascii ? "\nASCII" : "\nBINARY") << "\nDATASET UNSTRUCTURED_GRID\n";
     os << "POINTS " << points.size() << " double\n";
-    for (const Vec3& p : points)
-        for (int k = 0; k < 3; ++k) putBinary(os, double(p[k]), kBig);
-    os << '\n';
+    for (const Vec3& p : points) {
+        for (int k = 0; k < 3; ++k) out.put(double(p[k]));
+        out.endRecord();
+    }
+    out.endBlock();
     file.check();
     os << "CELLS " << cells.size() << ' ' << cells.size() * (N + 1) << '\n';
     for (const auto& c : cells) {
-        putBinary(os, std::int32_t(N), kBig);
-        for (Index v : c) putBinary(os, std::int32_t(v), kBig);
+        out.put(std::int32_t(N));
+        for (Index v : c) out.put(std::int32_t(v));
+        out.endRecord();
     }
-    os << "\nCELL_TYPES " << cells.size() << '\n';
-    for (size_t i = 0; i < cells.size(); ++i) putBinary(os, cellType, kBig);
-    os << '\n';
+    out.endBlock();
+    os << "CELL_TYPES " << cells.size() << '\n';
+    for (size_t i = 0; i < cells.size(); ++i) {
+        out.put(cellType);
+        out.endRecord();
+    }
+    out.endBlock();
     file.check();
-    writeArrays(file, cellData, "CELL_DATA", cells.size(), tags);
-    writeArrays(file, pointData, "POINT_DATA", points.size(), nullptr);
+    writeArrays(file, out, cellData, "CELL_DATA", cells.size(), tags);
+    writeArrays(file, out, pointData, "POINT_DATA", points.size(), nullptr);
 }
 
 } // namespace
 
-void writeLegacyVtk(AtomicFile& file, const HexMesh& mesh)
+void writeLegacyVtk(AtomicFile& file, const HexMesh& mesh, bool ascii)
 {
     writeGrid(file, "vdbmesh hexahedral mesh", mesh.points, mesh.hexes, 12, mesh.pointData,
-        mesh.cellData, nullptr);
+        mesh.cellData, nullptr, ascii);
 }
 
-void writeLegacyVtk(AtomicFile& file, const QuadMesh& mesh)
+void writeLegacyVtk(AtomicFile& file, const QuadMesh& mesh, bool ascii)
 {
     writeGrid(file, "vdbmesh quadrilateral surface", mesh.points, mesh.quads, 9, mesh.pointData,
-        mesh.cellData, &mesh.tags);
+        mesh.cellData, &mesh.tags, ascii);
 }
 
 } // namespace outputs

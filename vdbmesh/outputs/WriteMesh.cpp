@@ -121,12 +121,13 @@ void checkArrays(const std::string& path, const std::vector<DataArray>& arrays, 
 /// Writes @a mesh as @a format (not Exodus: its library writes by name) through a temporary
 /// that is renamed when complete; the surface-only formats take @a surface().
 template <typename MeshT, typename SurfaceOf>
-void writeThroughTemporary(const std::string& path, Format format, const MeshT& mesh, const SurfaceOf& surface)
+void writeThroughTemporary(const std::string& path, Format format, const MeshT& mesh, const SurfaceOf& surface,
+                           const WriteOptions& options)
 {
     AtomicFile file(path);
     switch (format) {
     case Format::Vtu: outputs::writeVtu(file, mesh); break;
-    case Format::Vtk: outputs::writeLegacyVtk(file, mesh); break;
+    case Format::Vtk: outputs::writeLegacyVtk(file, mesh, options.ascii); break;
     case Format::Msh: outputs::writeGmsh(file, mesh); break;
     case Format::Inp: outputs::writeAbaqus(file, mesh); break;
     case Format::Medit: outputs::writeMedit(file, mesh); break;
@@ -147,7 +148,7 @@ std::vector<std::string> writableExtensions(bool /*hex*/)
     return list;
 }
 
-void writeMesh(const std::string& path, const HexMesh& mesh)
+void writeMesh(const std::string& path, const HexMesh& mesh, const WriteOptions& options)
 {
     const Format format = formatOf(path, true);
     checkPoints(path, mesh.points);
@@ -161,10 +162,10 @@ void writeMesh(const std::string& path, const HexMesh& mesh)
     if (format == Format::Exodus) return outputs::writeExodus(path, mesh);
 #endif
 
-    writeThroughTemporary(path, format, mesh, [&mesh]() { return boundarySurface(mesh); });
+    writeThroughTemporary(path, format, mesh, [&mesh]() { return boundarySurface(mesh); }, options);
 }
 
-void writeMesh(const std::string& path, const QuadMesh& mesh)
+void writeMesh(const std::string& path, const QuadMesh& mesh, const WriteOptions& options)
 {
     const Format format = formatOf(path, false);
     checkPoints(path, mesh.points);
@@ -177,7 +178,7 @@ void writeMesh(const std::string& path, const QuadMesh& mesh)
     if (format == Format::Exodus) return outputs::writeExodus(path, mesh);
 #endif
 
-    writeThroughTemporary(path, format, mesh, [&mesh]() -> const QuadMesh& { return mesh; });
+    writeThroughTemporary(path, format, mesh, [&mesh]() -> const QuadMesh& { return mesh; }, options);
 }
 
 } // namespace vdbmesh

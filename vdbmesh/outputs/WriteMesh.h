@@ -18,8 +18,15 @@
 
 namespace vdbmesh {
 
-void writeMesh(const std::string& path, const HexMesh& mesh);
-void writeMesh(const std::string& path, const QuadMesh& mesh);
+/// How to write where a format offers a choice.
+struct WriteOptions {
+    /// Legacy `.vtk` as ASCII instead of binary: deal.II's GridIn::read_vtk and MFEM read only
+    /// ASCII legacy VTK. Other formats are unaffected (`.msh`, `.inp` and `.mesh` are text anyway).
+    bool ascii = false;
+};
+
+void writeMesh(const std::string& path, const HexMesh& mesh, const WriteOptions& options = {});
+void writeMesh(const std::string& path, const QuadMesh& mesh, const WriteOptions& options = {});
 
 /// Extensions (with dot) that writeMesh accepts for hex / quad meshes in this build.
 std::vector<std::string> writableExtensions(bool hex);

@@ -23,8 +23,9 @@ namespace outputs {
 
 void writeVtu(AtomicFile& file, const HexMesh& mesh);
 void writeVtu(AtomicFile& file, const QuadMesh& mesh);
-void writeLegacyVtk(AtomicFile& file, const HexMesh& mesh);
-void writeLegacyVtk(AtomicFile& file, const QuadMesh& mesh);
+/// @param ascii  ASCII instead of binary (WriteOptions::ascii)
+void writeLegacyVtk(AtomicFile& file, const HexMesh& mesh, bool ascii = false);
+void writeLegacyVtk(AtomicFile& file, const QuadMesh& mesh, bool ascii = false);
 void writeGmsh(AtomicFile& file, const HexMesh& mesh);
 void writeGmsh(AtomicFile& file, const QuadMesh& mesh);
 void writeAbaqus(AtomicFile& file, const HexMesh& mesh);

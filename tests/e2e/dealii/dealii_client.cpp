@@ -1,6 +1,6 @@
 /// @file dealii_client.cpp
-/// @brief A deal.II client of vdbmesh's files: reads each given .msh (GridIn::read_msh) or
-/// .inp (GridIn::read_abaqus) hex mesh, checks its boundary ids and cell measures, and solves a
+/// @brief A deal.II client of vdbmesh's files: reads each given .msh (GridIn::read_msh), .inp
+/// (GridIn::read_abaqus) or ASCII legacy .vtk (GridIn::read_vtk; it has no boundary ids) hex mesh, checks its boundary ids and cell measures, and solves a
 /// patch test on it: Laplace's equation with a linear field prescribed on every boundary, which
 /// trilinear (Q1) elements reproduce exactly on any valid hex mesh. All files given must read as
 /// the same mesh. Usage: dealii_client IDS FILE... (IDS: the expected boundary ids, "1" or
@@ -56,7 +56,8 @@ void read(const std::string& path, Triangulation<3>& tria)
     grid.attach_triangulation(tria);
     if (endsWith(path, ".msh")) grid.read_msh(in);
     else if (endsWith(path, ".inp")) grid.read_abaqus(in);
-    else throw std::runtime_error("not a .msh or .inp file");
+    else if (endsWith(path, ".vtk")) grid.read_vtk(in);
+    else throw std::runtime_error("not a .msh, .inp or .vtk file");
 }
 
 Summary summarize(const Triangulation<3>& tria)

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # deal.II as a client: GridIn reads vdbmesh's .msh and .inp of the same meshes identically, with
-# the boundary ids of the .msh's physical groups (tag + 1), and solves a patch test on each
-# (dealii_client.cpp): a smoothed interior mesh, an exterior mesh with two boundaries (the
-# isosurface, id 1, and the outer sphere, id 2), an interval mesh (its two isosurfaces)
-# and an adaptive mesh straight from refinement.
+# the boundary ids of the .msh's physical groups (tag + 1), and an ASCII .vtk; it solves a patch
+# test on each (dealii_client.cpp): a smoothed interior mesh, an exterior mesh with two
+# boundaries (the isosurface, id 1, and the outer sphere, id 2), an interval mesh (its two
+# isosurfaces) and an adaptive mesh straight from refinement.
 set -euo pipefail
 VDBMESH=$1
 CLIENT=$2
@@ -16,6 +16,9 @@ mesh() { # mesh NAME ARGS...: writes $T/NAME.msh and $T/NAME.inp
 }
 mesh interior -sphere voxel=0.1 -hex -smooth
 "$CLIENT" 1 "$T/interior.msh" "$T/interior.inp"
+# deal.II reads ASCII legacy VTK only (-write ascii=1), and a .vtk holds no boundary ids.
+"$VDBMESH" -sphere voxel=0.1 -hex -smooth -write "$T/interior.vtk" ascii=1 >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+"$CLIENT" 0 "$T/interior.vtk"
 mesh exterior -sphere voxel=0.1 -hex region=exterior sphere=2.5 -smooth
 "$CLIENT" 1,2 "$T/exterior.msh" "$T/exterior.inp"
 mesh interval -sphere voxel=0.1 -hex region=interval iso=-0.15 iso2=0.15 -smooth
