@@ -3,9 +3,9 @@
 ///
 /// The legacy format's binary data is big endian by definition, with int for cell lists and
 /// types; we write points and data arrays as double. ASCII writes the same values as text, one
-/// record per line, each double in the shortest form that reads back exactly. Single arrays with 1-4 components go out
-/// as SCALARS (with the default lookup table), any others together in one FIELD; a quad mesh's
-/// surface tags are the int SCALARS "surface". Names are %XX-encoded where the format forbids a
+/// record per line, each double in the shortest form that reads back exactly. Single arrays
+/// with 1-4 components go out as SCALARS (with the default lookup table), any others together
+/// in one FIELD; a quad mesh's surface tags are the int SCALARS "surface". Names are %XX-encoded where the format forbids a
 /// character (whitespace, '%'), the way VTK's own writer does it.
 #include "vdbmesh/outputs/Writers.h"
 
@@ -25,7 +25,6 @@ constexpr bool kBig = true;
 class Encoding {
 public:
     Encoding(std::ostream& os, bool ascii) : mOs(os), mAscii(ascii) {}
-    bool ascii() const { return mAscii; }
     void put(double v)
     {
         if (!mAscii) return putBinary(mOs, v, kBig);
@@ -134,7 +133,8 @@ void writeGrid(AtomicFile& file, const char* title, const std::vector<Vec3>& poi
                                       "(write .vtu instead)");
     std::ostream& os = file.stream();
     Encoding out(os, ascii);
-    os << "# vtk DataFile Version 3.0\n" << title << (ascii ? "\nASCII" : "\nBINARY") << "\nDATASET UNSTRUCTURED_GRID\n";
+    os << "# vtk DataFile Version 3.0\n"
+       << title << (ascii ? "\nASCII" : "\nBINARY") << "\nDATASET UNSTRUCTURED_GRID\n";
     os << "POINTS " << points.size() << " double\n";
     for (const Vec3& p : points) {
         for (int k = 0; k < 3; ++k) out.put(double(p[k]));

@@ -760,7 +760,6 @@ std::pair<size_t, size_t> repairInvalid(std::vector<Vec3>& points, const std::ve
     return {bad.size(), invalid};
 }
 
-/// Points and where the projector moves them: vertex ids (or new-point numbers), their targets.
 /// @a old followed by the new points at their template positions, each the weighted sum of
 /// its stencil (@a stencilOf(record)), into @a points; each new point's surface tag
 /// (@a tagOf(record), -1 inside) into @a newTags.
@@ -783,6 +782,7 @@ void placeNewPoints(const std::vector<Vec3>& old, const NewPoints& fresh, const 
     });
 }
 
+/// Points and where the projector moves them: vertex ids (or new-point numbers), their targets.
 struct OnSurface {
     std::vector<size_t> points;
     FilledArray<Vec3> targets;

@@ -9,15 +9,17 @@ VDBMESH=$1
 CLIENT=$2
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-mesh() { # mesh NAME ARGS...: writes $T/NAME.msh and $T/NAME.inp
+# mesh NAME ARGS...: writes $T/NAME.msh, $T/NAME.inp and $T/NAME.vtk (ASCII: deal.II reads no
+# binary legacy VTK)
+mesh() {
   local name=$1
   shift
-  "$VDBMESH" "$@" -write "$T/$name.msh" "$T/$name.inp" >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+  "$VDBMESH" "$@" -write "$T/$name.msh" "$T/$name.inp" "$T/$name.vtk" ascii=1 >"$T/log.txt" 2>&1 ||
+    { cat "$T/log.txt"; exit 1; }
 }
 mesh interior -sphere voxel=0.1 -hex -smooth
 "$CLIENT" 1 "$T/interior.msh" "$T/interior.inp"
-# deal.II reads ASCII legacy VTK only (-write ascii=1), and a .vtk holds no boundary ids.
-"$VDBMESH" -sphere voxel=0.1 -hex -smooth -write "$T/interior.vtk" ascii=1 >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+# A .vtk holds no boundary ids.
 "$CLIENT" 0 "$T/interior.vtk"
 mesh exterior -sphere voxel=0.1 -hex region=exterior sphere=2.5 -smooth
 "$CLIENT" 1,2 "$T/exterior.msh" "$T/exterior.inp"
