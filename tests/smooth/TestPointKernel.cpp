@@ -109,3 +109,72 @@ TEST(PointKernel, ExpWithinAFewUnitsInTheLastPlace)
     EXPECT_EQ(vectorExp(0.0), 1.0);
     EXPECT_EQ(vectorExp(1000.0), vectorExp(600.0)); // clamped, as penalty() clamps its exponent
 }
+
+// The patch descent's batch (HexModel::energiesAndGradients, HexBatch) scores whole hexes as
+// the scalar model does one by one (energiesOneByOne): the same worst scaled Jacobian,
+// condition number and inverted flag, the energy within round-off of its exp and the gradient
+// by every corner, over more hexes than one batch holds, with a floor and a cutoff that cut off
+// the good hexes (energy and gradient zero in both).
+TEST(PointKernel, HexBatchAsTheScalarModel)
+{
+    std::mt19937 generator(11);
+    auto uniform = [&]() { return double(generator()) / 4294967295.0 * 2.0 - 1.0; };
+    std::vector<Hex> hexes;
+    std::vector<Vec3> points;
+    const double amplitudes[] = {0.0, 0.02, 0.1, 0.3, 0.8};
+    for (int h = 0; h < 3 * int(HexBatch::kSize) + 7; ++h) {
+        Hex hex;
+        const double amplitude = amplitudes[h % 5];
+        for (int c = 0; c < 8; ++c) {
+            hex[c] = Index(points.size());
+            Vec3 x = kUnitCube[c] * 0.5 + Vec3(h, 0, 0);
+            for (int a = 0; a < 3; ++a) x[a] += 0.5 * amplitude * uniform();
+            points.push_back(x);
+        }
+        hexes.push_back(hex);
+    }
+    const std::vector<Quad> none;
+    HexModel model{&hexes, &none, {}};
+    ScoreParams params;
+    params.mode = Mode::Worst;
+    params.sharpness = 90.0;
+    params.conditionScale = 1.4;
+    params.floor = 0.5;
+    params.cutoff = 40.0;
+    std::vector<Index> ids(hexes.size());
+    for (size_t e = 0; e < ids.size(); ++e) ids[e] = Index(ids.size() - 1 - e); // not in mesh order
+
+    struct Scores {
+        std::vector<double> energy, scaled, condition;
+        std::vector<char> inverted;
+        std::vector<Vec3> gradients;
+        explicit Scores(size_t n) : energy(n), scaled(n), condition(n), inverted(n), gradients(8 * n) {}
+        ElementEnergies out()
+        {
+            return {energy.data(), inverted.data(), scaled.data(), condition.data(), gradients.data()};
+        }
+    };
+    Scores batch(ids.size()), scalar(ids.size());
+    model.energiesAndGradients(ids.data(), ids.size(), points, params, batch.out());
+    energiesOneByOne(model, ids.data(), ids.size(), points, params, scalar.out());
+
+    int cut = 0, inverted = 0;
+    for (size_t e = 0; e < ids.size(); ++e) {
+        EXPECT_EQ(batch.scaled[e], scalar.scaled[e]) << "hex " << ids[e];
+        EXPECT_EQ(batch.condition[e], scalar.condition[e]) << "hex " << ids[e];
+        EXPECT_EQ(batch.inverted[e], scalar.inverted[e]) << "hex " << ids[e];
+        EXPECT_NEAR(batch.energy[e], scalar.energy[e], 1e-13 * scalar.energy[e]) << "hex " << ids[e];
+        cut += scalar.energy[e] == 0;
+        inverted += scalar.inverted[e];
+        double scale = 1e-300;
+        for (int c = 0; c < 8; ++c) scale = std::max(scale, scalar.gradients[8 * e + c].length());
+        for (int c = 0; c < 8; ++c) {
+            const Vec3 difference = batch.gradients[8 * e + c] - scalar.gradients[8 * e + c];
+            EXPECT_LE(difference.length(), 1e-12 * scale) << "hex " << ids[e] << " corner " << c;
+            if (scalar.energy[e] == 0) EXPECT_EQ(batch.gradients[8 * e + c], Vec3(0.0));
+        }
+    }
+    EXPECT_GT(cut, 30);      // the undistorted and slightly distorted hexes are cut off
+    EXPECT_GT(inverted, 10); // and the strongly distorted ones invert
+    EXPECT_LT(cut + inverted, int(ids.size()) - 30);
+}

@@ -35,6 +35,25 @@ constexpr std::array<std::array<bool, 3>, 8> kOnFarFace = [] {
     return far;
 }();
 
+/// Model::energyAndGradient of elements @a ids[0 .. count) one by one, into @a out.
+template <typename Model>
+void energiesOneByOne(const Model& model, const Index* ids, size_t count, const std::vector<Vec3>& points,
+                      const ScoreParams& p, const ElementEnergies& out)
+{
+    auto at = [&](Index u) -> const Vec3& { return points[u]; };
+    for (size_t i = 0; i < count; ++i) {
+        LocalEval ev;
+        Vec3 x[Model::kCorners];
+        model.pointsOf(ids[i], at, x);
+        bool folded = false;
+        model.energyAndGradient(ids[i], x, p, ev, folded, out.gradients + i * Model::kCorners);
+        out.energy[i] = ev.energy;
+        out.inverted[i] = folded || ev.inverted > 0;
+        out.scaled[i] = ev.minScaled;
+        out.condition[i] = ev.maxCondition;
+    }
+}
+
 /// Hexes scored at Verdict's 9 points (8 corners and the centre).
 struct HexModel {
     const std::vector<Hex>* hexes;
@@ -258,6 +277,12 @@ struct HexModel {
         }
     }
 
+    /// energyAndGradient of hexes @a ids[0 .. count) at @a points, into @a out; in Mode::Worst
+    /// (the patch descent's) all their Verdict points at once through the vectorized kernel
+    /// (AxisPoints: the same formulas, its own exp, so within round-off of the scalar model).
+    void energiesAndGradients(const Index* ids, size_t count, const std::vector<Vec3>& points,
+                              const ScoreParams& p, const ElementEnergies& out) const;
+
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
     {
         return vertexNormal(v, vertexQuads, *boundary, points, n);
@@ -444,6 +469,12 @@ struct QuadModel {
         return Vec3(0.0);
     }
     Vec3 gradientPartOf(size_t, int, const Vec3*, const ScoreParams&) const { return Vec3(0.0); }
+
+    void energiesAndGradients(const Index* ids, size_t count, const std::vector<Vec3>& points,
+                              const ScoreParams& p, const ElementEnergies& out) const
+    {
+        energiesOneByOne(*this, ids, count, points, p, out);
+    }
 
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const
     {

@@ -68,6 +68,16 @@ struct LocalEval {
     double energy = 0;                                     ///< sum of exp(-sharpness q)
 };
 
+/// Where a model's energiesAndGradients (its energyAndGradient for a list of elements) writes,
+/// per element of the list; @a gradients per element and corner.
+struct ElementEnergies {
+    double* energy;
+    char* inverted;    ///< an inverted point, or (quads) folded over its reference normal
+    double* scaled;    ///< the worst Verdict point's scaled Jacobian
+    double* condition; ///< the worst corner's condition number
+    Vec3* gradients;
+};
+
 /// What a pass minimizes: untangling, the smooth minimum of the normalized Jacobians; shaping,
 /// the sum of squared condition numbers (all corners toward the ideal cube); worst, the smooth
 /// minimum of scaled Jacobians and scaled inverse condition numbers (the worst corner first).
@@ -147,6 +157,8 @@ std::vector<std::vector<Index>> colourVertices(const std::vector<Element>& eleme
 /// - `Vec3 gradientPartOf(size_t e, int corner, const Vec3* x, const ScoreParams&) const`: the
 ///   moving part's energy gradient there (exact models, `kExactGradient`)
 /// - `bool surfaceNormal(size_t v, const std::vector<Vec3>& points, Vec3& n) const`
+/// - for the patch descent (WorstPatches.h): `energyAndGradient` of one element and
+///   `energiesAndGradients` of a list (ElementEnergies)
 template <typename Model>
 class Improver {
 public:

@@ -66,6 +66,52 @@ private:
     std::vector<double> mDet, mScaled, mCondition, mEnergy, mGradient[3];
 };
 
+/// Up to kSize hexes at once, every corner moving: the patch descent's energy
+/// (HexModel::energiesAndGradients). Mode::Worst with ScoreParams' floor and cutoff, at all 9
+/// Verdict points, with the gradient by each corner. One cheap pass measures every point; the
+/// hexes with a term not cut off (on a wide patch, under half of them) are packed and get
+/// their exponentials and derivatives.
+class HexBatch {
+public:
+    static constexpr size_t kSize = 64;
+
+    void setEnergy(double sharpness, double conditionScale, double floor, double cutoff)
+    {
+        mConstants[0] = sharpness;
+        mConstants[1] = conditionScale;
+        mConstants[2] = floor;
+        mConstants[3] = cutoff;
+    }
+    /// Hex @a i (< kSize) has the corners @a x.
+    void set(size_t i, const Vec3 x[8])
+    {
+        for (int c = 0; c < 8; ++c)
+            for (int j = 0; j < 3; ++j) mX[3 * c + j][i] = x[c][j];
+    }
+    /// Scores hexes 0 .. @a n - 1 (n <= kSize).
+    void evaluate(size_t n);
+
+    double energy(size_t i) const { return mSlot[i] == kDead ? 0.0 : mPackedEnergy[mSlot[i]]; }
+    double scaled(size_t i) const { return mScaled[i]; }       ///< the worst of its 9 points
+    double condition(size_t i) const { return mCondition[i]; } ///< the worst corner's
+    bool inverted(size_t i) const { return mInverted[i] != 0; }
+    /// d energy(i) / d corner @a c.
+    Vec3 gradient(size_t i, int c) const
+    {
+        const size_t s = mSlot[i];
+        if (s == kDead) return Vec3(0.0);
+        return Vec3(mPackedGradient[3 * c][s], mPackedGradient[3 * c + 1][s], mPackedGradient[3 * c + 2][s]);
+    }
+
+private:
+    static constexpr size_t kDead = ~size_t(0);
+    double mConstants[4] = {0, 0, 0, 0}; ///< sharpness, conditionScale, floor, cutoff
+    alignas(64) double mX[24][kSize];     ///< corner c, coordinate j: mX[3 c + j]
+    alignas(64) double mScaled[kSize], mCondition[kSize], mInverted[kSize], mLive[kSize];
+    size_t mSlot[kSize];                  ///< per hex: its place among the packed, or kDead
+    alignas(64) double mPacked[24][kSize], mPackedGradient[24][kSize], mPackedEnergy[kSize];
+};
+
 /// exp(x) for x in [-700, 600] (clamped there), to a few units in the last place: a form the
 /// compiler vectorizes (libm's exp is a call per value). Exposed for its test.
 double vectorExp(double x);

@@ -131,18 +131,10 @@ public:
         mCondition.resize(count);
         mGradients.resize(count * kCorners);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 16), [&](const tbb::blocked_range<size_t>& r) {
-            auto at = [&](Index u) -> const Vec3& { return mPoints[u]; };
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                LocalEval ev;
-                Vec3 x[kCorners];
-                mModel.pointsOf(mElements[i], at, x);
-                bool folded = false;
-                mModel.energyAndGradient(mElements[i], x, params, ev, folded, &mGradients[i * kCorners]);
-                mEnergies[i] = ev.energy;
-                mInverted[i] = folded || ev.inverted > 0;
-                mScaled[i] = ev.minScaled;
-                mCondition[i] = ev.maxCondition;
-            }
+            const size_t i = r.begin();
+            mModel.energiesAndGradients(&mElements[i], r.size(), mPoints, params,
+                                        ElementEnergies{&mEnergies[i], &mInverted[i], &mScaled[i], &mCondition[i],
+                                                        &mGradients[i * kCorners]});
         });
         gradient.resize(mVertices.size());
         forEachVertex([&](size_t i) { gradient[i] = Vec3(0.0); });

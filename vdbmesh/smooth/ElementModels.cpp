@@ -1,0 +1,46 @@
+/// @file ElementModels.cpp
+/// @brief HexModel::energiesAndGradients (ElementModels.h): the patch descent's hexes, their
+/// Verdict points gathered into the vectorized kernel's arrays and their axis derivatives
+/// spread back onto the corners.
+
+#include "vdbmesh/smooth/ElementModels.h"
+
+#include <algorithm>
+
+namespace vdbmesh {
+namespace smooth {
+namespace internal {
+
+void HexModel::energiesAndGradients(const Index* ids, size_t count, const std::vector<Vec3>& points,
+                                    const ScoreParams& p, const ElementEnergies& out) const
+{
+    if (p.mode != Mode::Worst) {
+        energiesOneByOne(*this, ids, count, points, p, out);
+        return;
+    }
+    // Per thread, reused: a patch's energy is evaluated hundreds of times.
+    thread_local HexBatch batch;
+    batch.setEnergy(p.sharpness, p.conditionScale, p.floor, p.cutoff);
+    for (size_t first = 0; first < count; first += HexBatch::kSize) {
+        const size_t n = std::min(HexBatch::kSize, count - first);
+        for (size_t i = 0; i < n; ++i) {
+            const Hex& h = (*hexes)[ids[first + i]];
+            Vec3 x[8];
+            for (int c = 0; c < 8; ++c) x[c] = points[h[c]];
+            batch.set(i, x);
+        }
+        batch.evaluate(n);
+        for (size_t i = 0; i < n; ++i) {
+            const size_t e = first + i;
+            out.energy[e] = batch.energy(i);
+            out.inverted[e] = batch.inverted(i);
+            out.scaled[e] = batch.scaled(i);
+            out.condition[e] = batch.condition(i);
+            for (int c = 0; c < 8; ++c) out.gradients[8 * e + c] = batch.gradient(i, c);
+        }
+    }
+}
+
+} // namespace internal
+} // namespace smooth
+} // namespace vdbmesh
