@@ -111,7 +111,8 @@ TEST(PointKernel, ExpWithinAFewUnitsInTheLastPlace)
 }
 
 // The patch descent's batch (HexModel::energiesAndGradients, HexBatch) scores whole hexes as
-// the scalar model does one by one (energiesOneByOne): the same worst scaled Jacobian,
+// the scalar model does one by one (energiesOneByOne), and so do the passes' element scores
+// (HexModel::measureElements): the same worst scaled Jacobian,
 // condition number and inverted flag, the energy within round-off of its exp and the gradient
 // by every corner, over more hexes than one batch holds, with a floor and a cutoff that cut off
 // the good hexes (energy and gradient zero in both).
@@ -173,6 +174,24 @@ TEST(PointKernel, HexBatchAsTheScalarModel)
             EXPECT_LE(difference.length(), 1e-12 * scale) << "hex " << ids[e] << " corner " << c;
             if (scalar.energy[e] == 0) EXPECT_EQ(batch.gradients[8 * e + c], Vec3(0.0));
         }
+    }
+    // The element scores of the passes (measureElements) have the scalar scores' bits too.
+    std::vector<double> scaled(ids.size(), 0.0), condition(ids.size(), 0.0);
+    std::vector<char> flagged(ids.size(), 0), seen(ids.size(), 0);
+    model.measureElements(ids.size(), [&](size_t i) { return size_t(ids[i]); }, points,
+                          [&](size_t e, double q, double kappa, bool folded) {
+                              scaled[e] = q;
+                              condition[e] = kappa;
+                              flagged[e] = folded;
+                              ++seen[e];
+                          });
+    for (size_t e = 0; e < hexes.size(); ++e) {
+        LocalEval ev;
+        model.score(e, [&](Index u) -> const Vec3& { return points[u]; }, ScoreParams{}, ev);
+        EXPECT_EQ(seen[e], 1) << "hex " << e;
+        EXPECT_EQ(scaled[e], ev.minScaled) << "hex " << e;
+        EXPECT_EQ(condition[e], ev.maxCondition) << "hex " << e;
+        EXPECT_EQ(flagged[e] != 0, ev.inverted > 0) << "hex " << e;
     }
     EXPECT_GT(cut, 30);      // the undistorted and slightly distorted hexes are cut off
     EXPECT_GT(inverted, 10); // and the strongly distorted ones invert

@@ -11,6 +11,13 @@ namespace vdbmesh {
 namespace smooth {
 namespace internal {
 
+HexBatch& HexModel::threadBatch()
+{
+    // Per thread, reused: a patch's energy is evaluated hundreds of times.
+    thread_local HexBatch batch;
+    return batch;
+}
+
 void HexModel::energiesAndGradients(const Index* ids, size_t count, const std::vector<Vec3>& points,
                                     const ScoreParams& p, const ElementEnergies& out) const
 {
@@ -18,8 +25,7 @@ void HexModel::energiesAndGradients(const Index* ids, size_t count, const std::v
         energiesOneByOne(*this, ids, count, points, p, out);
         return;
     }
-    // Per thread, reused: a patch's energy is evaluated hundreds of times.
-    thread_local HexBatch batch;
+    HexBatch& batch = threadBatch();
     batch.setEnergy(p.sharpness, p.conditionScale, p.floor, p.cutoff);
     for (size_t first = 0; first < count; first += HexBatch::kSize) {
         const size_t n = std::min(HexBatch::kSize, count - first);

@@ -9,7 +9,9 @@
 #include "vdbmesh/smooth/PointEnergy.h"
 #include "vdbmesh/smooth/PointKernel.h"
 
+#include <algorithm>
 #include <array>
+#include <limits>
 #include <vector>
 
 namespace vdbmesh {
@@ -277,6 +279,33 @@ struct HexModel {
         }
     }
 
+    /// The scores of elements element(0 .. count - 1) at @a points, as score() gives them:
+    /// emit(e, worst scaled Jacobian, worst condition number, inverted), in order, through the
+    /// vectorized kernel (HexBatch, the same bits).
+    template <typename ElementAt, typename Emit>
+    void measureElements(size_t count, const ElementAt& element, const std::vector<Vec3>& points,
+                         const Emit& emit) const
+    {
+        HexBatch& batch = threadBatch();
+        batch.setEnergy(0.0, 1.0, 0.0, std::numeric_limits<double>::infinity());
+        size_t ids[HexBatch::kSize];
+        for (size_t first = 0; first < count; first += HexBatch::kSize) {
+            const size_t n = std::min(HexBatch::kSize, count - first);
+            for (size_t i = 0; i < n; ++i) {
+                ids[i] = element(first + i);
+                const Hex& h = (*hexes)[ids[i]];
+                const Vec3 x[8] = {points[h[0]], points[h[1]], points[h[2]], points[h[3]],
+                                   points[h[4]], points[h[5]], points[h[6]], points[h[7]]};
+                batch.set(i, x);
+            }
+            batch.measure(n);
+            for (size_t i = 0; i < n; ++i) emit(ids[i], batch.scaled(i), batch.condition(i), batch.inverted(i));
+        }
+    }
+
+    /// This thread's batch (measureElements, energiesAndGradients).
+    static HexBatch& threadBatch();
+
     /// energyAndGradient of hexes @a ids[0 .. count) at @a points, into @a out; in Mode::Worst
     /// (the patch descent's) all their Verdict points at once through the vectorized kernel
     /// (AxisPoints: the same formulas, its own exp, so within round-off of the scalar model).
@@ -474,6 +503,20 @@ struct QuadModel {
                               const ScoreParams& p, const ElementEnergies& out) const
     {
         energiesOneByOne(*this, ids, count, points, p, out);
+    }
+
+    /// As HexModel::measureElements, one quad at a time.
+    template <typename ElementAt, typename Emit>
+    void measureElements(size_t count, const ElementAt& element, const std::vector<Vec3>& points,
+                         const Emit& emit) const
+    {
+        auto at = [&](Index u) -> const Vec3& { return points[u]; };
+        for (size_t i = 0; i < count; ++i) {
+            const size_t e = element(i);
+            LocalEval ev;
+            score(e, at, ScoreParams{}, ev);
+            emit(e, ev.minScaled, ev.maxCondition, ev.inverted > 0);
+        }
     }
 
     bool surfaceNormal(Index v, const std::vector<Vec3>& points, Vec3& n) const

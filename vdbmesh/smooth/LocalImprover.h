@@ -988,7 +988,7 @@ private:
         mElementCondition.resize(count);
         mElementInverted.resize(count);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t e = r.begin(); e != r.end(); ++e) scoreElement(e);
+            scoreElementsAt(r.size(), [&](size_t i) { return r.begin() + i; });
         });
         std::fill(mTouched.begin(), mTouched.end(), 0);
     }
@@ -1009,18 +1009,19 @@ private:
                 }
         }
         tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size()), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) scoreElement(list[i]);
+            scoreElementsAt(r.size(), [&](size_t i) { return size_t(list[r.begin() + i]); });
         });
     }
 
-    /// The scores of element @a e at the current points (as measureQuality's Verdict points).
-    void scoreElement(size_t e)
+    /// The scores of elements element(0 .. count - 1) at the current points (as
+    /// measureQuality's Verdict points).
+    template <typename ElementAt> void scoreElementsAt(size_t count, const ElementAt& element)
     {
-        LocalEval ev;
-        mModel.score(e, [&](Index u) -> const Vec3& { return mPoints[u]; }, ScoreParams{}, ev);
-        mElementScaled[e] = ev.minScaled;
-        mElementCondition[e] = ev.maxCondition;
-        mElementInverted[e] = ev.inverted > 0;
+        mModel.measureElements(count, element, mPoints, [&](size_t e, double scaled, double condition, bool inverted) {
+            mElementScaled[e] = scaled;
+            mElementCondition[e] = condition;
+            mElementInverted[e] = inverted;
+        });
     }
 
     /// mFloorScaled and mCeilingCondition from the element scores (a minimum and a maximum: the

@@ -353,6 +353,12 @@ void MovingPoints::evaluate(const Vec3& y, bool withGradient)
     (mWorst ? worstEnergiesAndGradients : shapeEnergiesAndGradients)(n, at, a);
 }
 
+void HexBatch::measure(size_t n)
+{
+    const EnergyConstants constants{mConstants[0], mConstants[1], mConstants[2], mConstants[3]};
+    measureHexes(n, mX, mScaled, mCondition, mInverted, mLive, constants);
+}
+
 void HexBatch::evaluate(size_t n)
 {
     const EnergyConstants constants{mConstants[0], mConstants[1], mConstants[2], mConstants[3]};

@@ -90,6 +90,8 @@ public:
     }
     /// Scores hexes 0 .. @a n - 1 (n <= kSize).
     void evaluate(size_t n);
+    /// Only their measures: scaled(), condition() and inverted() (no energy).
+    void measure(size_t n);
 
     double energy(size_t i) const { return mSlot[i] == kDead ? 0.0 : mPackedEnergy[mSlot[i]]; }
     double scaled(size_t i) const { return mScaled[i]; }       ///< the worst of its 9 points

@@ -478,25 +478,32 @@ struct PatchMesh {
         return p;
     }
 
-    /// Element @a e's worst scaled Jacobian (-1 if inverted) and worst condition number, into
-    /// @a scaled and @a condition (sized to the elements).
-    void score(size_t e, std::vector<double>& scaled, std::vector<double>& condition) const
+    /// Elements @a list's worst scaled Jacobians (-1 if inverted) and worst condition numbers,
+    /// into @a scaled and @a condition (sized to the elements).
+    void score(const std::vector<Index>& list, std::vector<double>& scaled, std::vector<double>& condition) const
     {
-        auto at = [&](Index u) -> const Vec3& { return points[u]; };
-        LocalEval ev;
-        model.score(e, at, ScoreParams{}, ev);
-        scaled[e] = ev.inverted ? -1.0 : ev.minScaled;
-        condition[e] = ev.maxCondition;
+        scoreAt(list.size(), [&](size_t i) { return size_t(list[i]); }, scaled, condition);
     }
 
-    /// score() for every element, in parallel.
+    /// The same for every element, in parallel.
     void scoreAll(std::vector<double>& scaled, std::vector<double>& condition) const
     {
         const size_t count = elements().size();
         scaled.resize(count);
         condition.resize(count);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t e = r.begin(); e != r.end(); ++e) score(e, scaled, condition);
+            scoreAt(r.size(), [&](size_t i) { return r.begin() + i; }, scaled, condition);
+        });
+    }
+
+private:
+    template <typename ElementAt>
+    void scoreAt(size_t count, const ElementAt& element, std::vector<double>& scaled,
+                 std::vector<double>& condition) const
+    {
+        model.measureElements(count, element, points, [&](size_t e, double worst, double kappa, bool inverted) {
+            scaled[e] = inverted ? -1.0 : worst;
+            condition[e] = kappa;
         });
     }
 };
@@ -576,7 +583,7 @@ PatchReport improveWorstPatches(const PatchMesh<Model, LocalSize>& mesh, double 
             if (after.inverted == 0 && better) {
                 ++report.kept;
                 lifted = true;
-                for (Index e : parts.around) mesh.score(e, scaled, condition);
+                mesh.score(parts.around, scaled, condition);
             } else {
                 patch.restore(saved);
             }
