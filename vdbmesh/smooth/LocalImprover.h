@@ -178,7 +178,7 @@ public:
                 mRelaxed[v] = Kind::Surface;
         mClasses = colourVertices(model.elements(), mIncident, mRelaxed);
         mStep.assign(points.size(), kFirstStep);
-        mTouched.assign(points.size(), 0);
+        mStale.assign(model.elements().size(), 0);
         mReach.resize(points.size());
         tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size()), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t v = r.begin(); v != r.end(); ++v) mReach[v] = localSize(Index(v));
@@ -990,24 +990,19 @@ private:
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const tbb::blocked_range<size_t>& r) {
             scoreElementsAt(r.size(), [&](size_t i) { return r.begin() + i; });
         });
-        std::fill(mTouched.begin(), mTouched.end(), 0);
+        std::fill(mStale.begin(), mStale.end(), 0);
     }
 
     /// Scores again only the elements around the vertices moved since the last scoring (marked
-    /// in mTouched by improveVertex): the others kept their points and their scores.
+    /// in mStale by improveVertex): the others kept their points and their scores.
     void rescoreTouchedElements()
     {
-        std::vector<char> stale(mElementScaled.size(), 0);
         std::vector<Index> list;
-        for (size_t v = 0; v < mTouched.size(); ++v) {
-            if (!mTouched[v]) continue;
-            mTouched[v] = 0;
-            for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e)
-                if (!stale[*e]) {
-                    stale[*e] = 1;
-                    list.push_back(*e);
-                }
-        }
+        for (size_t e = 0; e < mStale.size(); ++e)
+            if (mStale[e]) {
+                mStale[e] = 0;
+                list.push_back(Index(e));
+            }
         tbb::parallel_for(tbb::blocked_range<size_t>(0, list.size()), [&](const tbb::blocked_range<size_t>& r) {
             scoreElementsAt(r.size(), [&](size_t i) { return size_t(list[r.begin() + i]); });
         });
@@ -1190,7 +1185,9 @@ private:
         // kept move counts (a sliver's repair is a move on the scale of its thickness).
         const double distance = (x - mPoints[v]).length();
         mPoints[v] = x;
-        mTouched[v] = 1;
+        // No other vertex of this colour class shares these elements, so no other visit reads
+        // or writes their flags meanwhile.
+        for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e) mStale[*e] = 1;
         mGain[v] = startEnergy - state.energy;
         return untangling || distance > mOptions.activeMove * h;
     }
@@ -1211,10 +1208,8 @@ private:
     bool skippedByScores(Index v, Mode mode, double conditionScale) const
     {
         LocalEval state;
-        const auto& elements = mModel.elements();
         for (const Index* e = mIncident.begin(v); e != mIncident.end(v); ++e) {
-            for (Index u : elements[*e])
-                if (mTouched[u]) return false;
+            if (mStale[*e]) return false;
             state.minScaled = std::min(state.minScaled, mElementScaled[*e]);
             state.maxCondition = std::max(state.maxCondition, mElementCondition[*e]);
             state.inverted += mElementInverted[*e];
@@ -1253,12 +1248,15 @@ private:
     std::vector<double> mStep; ///< per vertex: the last good step, as a fraction of the local size
     std::vector<double> mGain; ///< per vertex, in a pass: the energy its move took off
     std::vector<double> mReach; ///< per vertex: its local size when smoothing began (reachBox)
-    std::vector<char> mTouched; ///< per vertex: moved by improveVertex since the elements were scored
+    /// Per element: a vertex of it moved (improveVertex) since the elements were scored. One
+    /// flag per element, not per vertex: a visit then reads its elements' flags, not their
+    /// vertices' (the skip test's loads of the elements' corners were its cache misses).
+    std::vector<char> mStale;
     /// Per element, at its last scoring: its smallest scaled Jacobian and largest condition number.
     std::vector<double> mElementScaled, mElementCondition;
     std::vector<char> mElementInverted;
-    /// In an optimization pass: the element scores are those of the pass's start, and mTouched
-    /// marks the vertices moved since (see skippedByScores).
+    /// In an optimization pass: the element scores are those of the pass's start, and mStale
+    /// marks the elements changed since (see skippedByScores).
     bool mScoresCurrent = false;
     std::vector<char> mWeak;   ///< per vertex: a weak feature (see setWeakFeatures)
     std::vector<double> mTether; ///< per vertex, in the tether phase: how far it may leave its surface
