@@ -236,28 +236,51 @@ private:
         };
         fixFrozen(g);
         std::deque<std::vector<Vec3>> ss, ys;
-        std::deque<double> rhos;
+        std::deque<double> rhos, sys, yys; ///< per pair: 1 / s.y, s.y and y.y
         std::vector<Vec3> spareS, spareY;
         for (int iteration = 0; iteration < maxIterations; ++iteration) {
-            // Two-loop recursion: direction = -H g.
-            forEachVertex([&](size_t i) { direction[i] = -g[i]; });
-            std::vector<double> alphas(ss.size());
-            for (size_t k = ss.size(); k-- > 0;) {
-                alphas[k] = rhos[k] * dot(ss[k], direction);
-                axpy(-alphas[k], ys[k], direction);
-            }
+            // Two-loop recursion: direction = -H g. Each update of the direction and the dot
+            // product that follows it share one pass (on a million-hex zone the vectors are
+            // far beyond the caches); the per-vertex operations and the sums' order are those
+            // of separate passes, so the bits are too.
+            const size_t m = ss.size();
+            std::vector<double> alphas(m);
             double step = 1.0;
-            if (ss.empty()) {
+            if (m == 0) {
+                forEachVertex([&](size_t i) { direction[i] = -g[i]; });
                 double longest = 0;
                 for (const Vec3& d : direction) longest = std::max(longest, d.length());
                 if (!(longest > 0)) return;
                 step = 0.1 * size / longest;
             } else {
-                const double gamma = dot(ss.back(), ys.back()) / dot(ys.back(), ys.back());
-                forEachVertex([&](size_t i) { direction[i] *= gamma; });
-                for (size_t k = 0; k < ss.size(); ++k) {
-                    const double beta = rhos[k] * dot(ys[k], direction);
-                    axpy(alphas[k] - beta, ss[k], direction);
+                double product = sumOver(n, [&](size_t i) {
+                    direction[i] = -g[i];
+                    return ss[m - 1][i].dot(direction[i]);
+                });
+                for (size_t k = m; k-- > 1;) {
+                    alphas[k] = rhos[k] * product;
+                    product = sumOver(n, [&](size_t i) {
+                        direction[i] += ys[k][i] * -alphas[k];
+                        return ss[k - 1][i].dot(direction[i]);
+                    });
+                }
+                alphas[0] = rhos[0] * product;
+                const double gamma = sys.back() / yys.back();
+                product = sumOver(n, [&](size_t i) {
+                    direction[i] += ys[0][i] * -alphas[0];
+                    direction[i] *= gamma;
+                    return ys[0][i].dot(direction[i]);
+                });
+                for (size_t k = 0; k < m; ++k) {
+                    const double weight = alphas[k] - rhos[k] * product;
+                    if (k + 1 == m) {
+                        axpy(weight, ss[k], direction);
+                        break;
+                    }
+                    product = sumOver(n, [&](size_t i) {
+                        direction[i] += ss[k][i] * weight;
+                        return ys[k + 1][i].dot(direction[i]);
+                    });
                 }
             }
             fixFrozen(direction);
@@ -286,6 +309,8 @@ private:
                     ss.clear();
                     ys.clear();
                     rhos.clear();
+                    sys.clear();
+                    yys.clear();
                     slope = dot(g, direction);
                     if (!(slope < 0)) break;
                     step = 2.0 * fullStep; // halved to the full step by the loop
@@ -314,15 +339,19 @@ private:
             g.swap(trialGradient);
             if (drop <= 1e-12 * std::abs(f)) return;
             if (sy > 1e-300) {
+                yys.push_back(dot(y, y));
                 ss.push_back(std::move(s));
                 ys.push_back(std::move(y));
                 rhos.push_back(1.0 / sy);
+                sys.push_back(sy);
                 if (ss.size() > kHistory) {
                     spareS.swap(ss.front());
                     spareY.swap(ys.front());
                     ss.pop_front();
                     ys.pop_front();
                     rhos.pop_front();
+                    sys.pop_front();
+                    yys.pop_front();
                 }
             } else {
                 spareS.swap(s);
