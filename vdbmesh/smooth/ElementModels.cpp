@@ -1,7 +1,7 @@
 /// @file ElementModels.cpp
-/// @brief HexModel::energiesAndGradients (ElementModels.h): the patch descent's hexes, their
-/// Verdict points gathered into the vectorized kernel's arrays and their axis derivatives
-/// spread back onto the corners.
+/// @brief HexModel::energiesAndGradients (ElementModels.h): the patch descent's hexes, 64 at a
+/// time, their corners gathered into the vectorized kernel's rows (HexBatch) and their
+/// energies, scores and corner gradients copied out.
 
 #include "vdbmesh/smooth/ElementModels.h"
 

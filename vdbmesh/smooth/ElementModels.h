@@ -308,7 +308,7 @@ struct HexModel {
 
     /// energyAndGradient of hexes @a ids[0 .. count) at @a points, into @a out; in Mode::Worst
     /// (the patch descent's) all their Verdict points at once through the vectorized kernel
-    /// (AxisPoints: the same formulas, its own exp, so within round-off of the scalar model).
+    /// (HexBatch: the same formulas, its own exp, so within round-off of the scalar model).
     void energiesAndGradients(const Index* ids, size_t count, const std::vector<Vec3>& points,
                               const ScoreParams& p, const ElementEnergies& out) const;
 

@@ -1,8 +1,9 @@
 /// @file PointKernel.cpp
-/// @brief MovingPoints (PointKernel.h). Built with -fno-math-errno and -fno-trapping-math
-/// (CMakeLists.txt), so that square roots and masked divisions vectorize; an AVX2 clone is
-/// picked at load time where the CPU has it. Neither uses fused multiply-adds, so both give
-/// the same bits, and the shape energy has those of the scalar formulas in PointEnergy.h.
+/// @brief MovingPoints and HexBatch (PointKernel.h). Built with -fno-math-errno and
+/// -fno-trapping-math (CMakeLists.txt), so that square roots and masked divisions vectorize;
+/// an AVX-512 or AVX2 clone is picked at load time where the CPU has it. None uses fused
+/// multiply-adds, so all give the same bits (a smoothed mesh's .vtu is the same byte for byte),
+/// and the measures and the shape energy have those of the scalar formulas in PointEnergy.h.
 
 #include "vdbmesh/smooth/PointKernel.h"
 

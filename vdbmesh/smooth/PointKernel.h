@@ -8,6 +8,9 @@
 /// touching it; the centre's axes, sums of opposite faces). A trial position then costs one
 /// pass over the arrays, and the derivative of a point's energy with respect to y is the
 /// sum of its axis derivatives weighed by those signs.
+///
+/// HexBatch does the same for whole hexes, every corner moving (the patch descent's energy and
+/// the passes' element scores), one row per corner coordinate.
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
