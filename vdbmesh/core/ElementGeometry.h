@@ -66,6 +66,15 @@ inline bool scaledJacobianFails(double det, const double (&squared)[n], double t
 
 } // namespace detail
 
+/// Per hex corner and centre axis (hexCentreAxes): whether the corner is on the axis's far face,
+/// where it counts +1 (else -1).
+constexpr std::array<std::array<bool, 3>, 8> kOnFarFace = [] {
+    std::array<std::array<bool, 3>, 8> far{};
+    for (int c = 0; c < 8; ++c)
+        far[c] = {c == 1 || c == 2 || c == 5 || c == 6, c == 2 || c == 3 || c == 6 || c == 7, c >= 4};
+    return far;
+}();
+
 /// The centre principal axes of a hex (Verdict's "efg" vectors), each 4x the mean edge vector
 /// in its direction, from its eight points @a x (anything indexable by corner).
 template <typename Points>

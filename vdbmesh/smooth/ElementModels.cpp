@@ -5,8 +5,6 @@
 
 #include "vdbmesh/smooth/ElementModels.h"
 
-#include <algorithm>
-
 namespace vdbmesh {
 namespace smooth {
 namespace internal {
@@ -27,14 +25,7 @@ void HexModel::energiesAndGradients(const Index* ids, size_t count, const std::v
     }
     HexBatch& batch = threadBatch();
     batch.setEnergy(p.sharpness, p.conditionScale, p.floor, p.cutoff);
-    for (size_t first = 0; first < count; first += HexBatch::kSize) {
-        const size_t n = std::min(HexBatch::kSize, count - first);
-        for (size_t i = 0; i < n; ++i) {
-            const Hex& h = (*hexes)[ids[first + i]];
-            Vec3 x[8];
-            for (int c = 0; c < 8; ++c) x[c] = points[h[c]];
-            batch.set(i, x);
-        }
+    inBatches(count, [&](size_t i) { return size_t(ids[i]); }, points, batch, [&](size_t first, size_t n) {
         batch.evaluate(n);
         for (size_t i = 0; i < n; ++i) {
             const size_t e = first + i;
@@ -44,7 +35,7 @@ void HexModel::energiesAndGradients(const Index* ids, size_t count, const std::v
             out.condition[e] = batch.condition(i);
             for (int c = 0; c < 8; ++c) out.gradients[8 * e + c] = batch.gradient(i, c);
         }
-    }
+    });
 }
 
 } // namespace internal

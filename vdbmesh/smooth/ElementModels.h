@@ -28,15 +28,6 @@ constexpr std::array<unsigned, 8> kMovingCorners = [] {
     return masks;
 }();
 
-/// Per hex corner and centre axis (hexCentreAxes): whether the corner is on the axis's far face,
-/// where it counts +1 (else -1).
-constexpr std::array<std::array<bool, 3>, 8> kOnFarFace = [] {
-    std::array<std::array<bool, 3>, 8> far{};
-    for (int c = 0; c < 8; ++c)
-        far[c] = {c == 1 || c == 2 || c == 5 || c == 6, c == 2 || c == 3 || c == 6 || c == 7, c >= 4};
-    return far;
-}();
-
 /// Model::energyAndGradient of elements @a ids[0 .. count) one by one, into @a out.
 template <typename Model>
 void energiesOneByOne(const Model& model, const Index* ids, size_t count, const std::vector<Vec3>& points,
@@ -288,23 +279,33 @@ struct HexModel {
     {
         HexBatch& batch = threadBatch();
         batch.setEnergy(0.0, 1.0, 0.0, std::numeric_limits<double>::infinity());
-        size_t ids[HexBatch::kSize];
-        for (size_t first = 0; first < count; first += HexBatch::kSize) {
-            const size_t n = std::min(HexBatch::kSize, count - first);
-            for (size_t i = 0; i < n; ++i) {
-                ids[i] = element(first + i);
-                const Hex& h = (*hexes)[ids[i]];
-                const Vec3 x[8] = {points[h[0]], points[h[1]], points[h[2]], points[h[3]],
-                                   points[h[4]], points[h[5]], points[h[6]], points[h[7]]};
-                batch.set(i, x);
-            }
+        inBatches(count, element, points, batch, [&](size_t first, size_t n) {
             batch.measure(n);
-            for (size_t i = 0; i < n; ++i) emit(ids[i], batch.scaled(i), batch.condition(i), batch.inverted(i));
-        }
+            for (size_t i = 0; i < n; ++i)
+                emit(element(first + i), batch.scaled(i), batch.condition(i), batch.inverted(i));
+        });
     }
 
     /// This thread's batch (measureElements, energiesAndGradients).
     static HexBatch& threadBatch();
+
+    /// Loads the corners of hexes element(first .. first + n - 1) into @a batch and calls
+    /// score(first, n), for each run of at most HexBatch::kSize of the @a count hexes.
+    template <typename ElementAt, typename Score>
+    void inBatches(size_t count, const ElementAt& element, const std::vector<Vec3>& points, HexBatch& batch,
+                   const Score& score) const
+    {
+        for (size_t first = 0; first < count; first += HexBatch::kSize) {
+            const size_t n = std::min(HexBatch::kSize, count - first);
+            for (size_t i = 0; i < n; ++i) {
+                const Hex& h = (*hexes)[element(first + i)];
+                const Vec3 x[8] = {points[h[0]], points[h[1]], points[h[2]], points[h[3]],
+                                   points[h[4]], points[h[5]], points[h[6]], points[h[7]]};
+                batch.set(i, x);
+            }
+            score(first, n);
+        }
+    }
 
     /// energyAndGradient of hexes @a ids[0 .. count) at @a points, into @a out; in Mode::Worst
     /// (the patch descent's) all their Verdict points at once through the vectorized kernel

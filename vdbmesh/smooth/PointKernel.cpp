@@ -54,15 +54,10 @@ namespace {
     return p * __builtin_bit_cast(double, exponent);
 }
 
-/// The energy's constants: ScoreParams' sharpness, conditionScale, floor and cutoff (for
-/// the moving points, floor 0 and no cutoff: -sharpness * (q - 0) has the bits of -sharpness q).
-struct EnergyConstants {
-    double sharpness, conditionScale, floor, cutoff;
-};
-
 /// One Verdict point's measures and, @a WithGradient, its energy's derivatives by its axes.
 struct PointValues {
     double det, scaled, condition, energy;
+    bool live; ///< a term of the worst-first energy not cut off (the condition's: corners only)
     double da[3], db[3], dc[3];
 };
 
@@ -103,6 +98,7 @@ template <bool Worst, bool WithGradient>
     v.scaled = q;
     v.condition = valid ? kappa : kMetricUndefined;
     v.energy = Worst ? termScaled + corner * termCondition : valid ? kappa * kappa : kInvertedEnergy * (2.0 - q);
+    v.live = !(cutScaled & ((corner == 0.0) | cutCondition));
     if constexpr (WithGradient) {
         const double slopeScaled = exponentScaled < 600.0 ? -k.sharpness * termScaled : 0.0;
         const double slopeCondition = exponentCondition < 600.0 ? -k.sharpness * termCondition : 0.0;
@@ -242,10 +238,7 @@ template <int Slot>
         scaled[i] = v.scaled < scaled[i] ? v.scaled : scaled[i];
         if constexpr (Slot != 0) condition[i] = v.condition > condition[i] ? v.condition : condition[i];
         inverted[i] = v.det * jacobianScale <= 0 ? 1.0 : inverted[i];
-        const bool cutScaled = -k.sharpness * (v.scaled - k.floor) < -k.cutoff;
-        const double inverseKappa = v.det > kTiny ? k.conditionScale / v.condition : -1.0;
-        const bool cutCondition = -k.sharpness * (inverseKappa - k.floor) < -k.cutoff;
-        live[i] = !(cutScaled & ((Slot == 0) | cutCondition)) ? 1.0 : live[i];
+        live[i] = v.live ? 1.0 : live[i];
     }
 }
 
@@ -286,8 +279,7 @@ template <int Slot>
         if constexpr (Slot == 0) {
             for (int c = 0; c < 8; ++c)
                 for (int j = 0; j < 3; ++j) {
-                    const bool far[3] = {c == 1 || c == 2 || c == 5 || c == 6, c == 2 || c == 3 || c == 6 || c == 7,
-                                         c >= 4};
+                    const auto& far = kOnFarFace[c];
                     g[3 * c + j][i] += (far[0] ? d[0][j] : -d[0][j]) + (far[1] ? d[1][j] : -d[1][j]) +
                                        (far[2] ? d[2][j] : -d[2][j]);
                 }
@@ -354,16 +346,11 @@ void MovingPoints::evaluate(const Vec3& y, bool withGradient)
     (mWorst ? worstEnergiesAndGradients : shapeEnergiesAndGradients)(n, at, a);
 }
 
-void HexBatch::measure(size_t n)
-{
-    const EnergyConstants constants{mConstants[0], mConstants[1], mConstants[2], mConstants[3]};
-    measureHexes(n, mX, mScaled, mCondition, mInverted, mLive, constants);
-}
+void HexBatch::measure(size_t n) { measureHexes(n, mX, mScaled, mCondition, mInverted, mLive, mConstants); }
 
 void HexBatch::evaluate(size_t n)
 {
-    const EnergyConstants constants{mConstants[0], mConstants[1], mConstants[2], mConstants[3]};
-    measureHexes(n, mX, mScaled, mCondition, mInverted, mLive, constants);
+    measure(n);
     // Most hexes of a wide patch lie far above its worst (all their terms cut off): only the
     // others get exponentials and derivatives, packed so that they still fill the vector lanes.
     size_t packed = 0;
@@ -375,7 +362,7 @@ void HexBatch::evaluate(size_t n)
         for (int r = 0; r < 24; ++r) mPacked[r][packed] = mX[r][i];
         mSlot[i] = packed++;
     }
-    hexEnergiesAndGradients(packed, mPacked, mPackedEnergy, mPackedGradient, constants);
+    hexEnergiesAndGradients(packed, mPacked, mPackedEnergy, mPackedGradient, mConstants);
 }
 
 } // namespace internal

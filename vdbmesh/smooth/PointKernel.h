@@ -22,6 +22,13 @@ namespace vdbmesh {
 namespace smooth {
 namespace internal {
 
+/// The worst-first energy's constants: ScoreParams' sharpness, conditionScale, floor and
+/// cutoff (for MovingPoints, floor 0 and no cutoff: -sharpness * (q - 0) has the bits of
+/// -sharpness q).
+struct EnergyConstants {
+    double sharpness, conditionScale, floor, cutoff;
+};
+
 class MovingPoints {
 public:
     /// The energy evaluate() scores: the shape energy (sum of squared condition numbers), or
@@ -80,10 +87,7 @@ public:
 
     void setEnergy(double sharpness, double conditionScale, double floor, double cutoff)
     {
-        mConstants[0] = sharpness;
-        mConstants[1] = conditionScale;
-        mConstants[2] = floor;
-        mConstants[3] = cutoff;
+        mConstants = {sharpness, conditionScale, floor, cutoff};
     }
     /// Hex @a i (< kSize) has the corners @a x.
     void set(size_t i, const Vec3 x[8])
@@ -110,7 +114,7 @@ public:
 
 private:
     static constexpr size_t kDead = ~size_t(0);
-    double mConstants[4] = {0, 0, 0, 0}; ///< sharpness, conditionScale, floor, cutoff
+    EnergyConstants mConstants{0, 0, 0, 0};
     alignas(64) double mX[24][kSize];     ///< corner c, coordinate j: mX[3 c + j]
     alignas(64) double mScaled[kSize], mCondition[kSize], mInverted[kSize], mLive[kSize];
     size_t mSlot[kSize];                  ///< per hex: its place among the packed, or kDead

@@ -236,7 +236,8 @@ private:
         };
         fixFrozen(g);
         std::deque<std::vector<Vec3>> ss, ys;
-        std::deque<double> rhos, sys, yys; ///< per pair: 1 / s.y, s.y and y.y
+        std::deque<double> sys, yys; ///< per pair: s.y and y.y
+        auto rho = [&](size_t k) { return 1.0 / sys[k]; };
         std::vector<Vec3> spareS, spareY;
         for (int iteration = 0; iteration < maxIterations; ++iteration) {
             // Two-loop recursion: direction = -H g. Each update of the direction and the dot
@@ -258,13 +259,13 @@ private:
                     return ss[m - 1][i].dot(direction[i]);
                 });
                 for (size_t k = m; k-- > 1;) {
-                    alphas[k] = rhos[k] * product;
+                    alphas[k] = rho(k) * product;
                     product = sumOver(n, [&](size_t i) {
                         direction[i] += ys[k][i] * -alphas[k];
                         return ss[k - 1][i].dot(direction[i]);
                     });
                 }
-                alphas[0] = rhos[0] * product;
+                alphas[0] = rho(0) * product;
                 const double gamma = sys.back() / yys.back();
                 product = sumOver(n, [&](size_t i) {
                     direction[i] += ys[0][i] * -alphas[0];
@@ -272,7 +273,7 @@ private:
                     return ys[0][i].dot(direction[i]);
                 });
                 for (size_t k = 0; k < m; ++k) {
-                    const double weight = alphas[k] - rhos[k] * product;
+                    const double weight = alphas[k] - rho(k) * product;
                     if (k + 1 == m) {
                         axpy(weight, ss[k], direction);
                         break;
@@ -308,7 +309,6 @@ private:
                     fixFrozen(direction);
                     ss.clear();
                     ys.clear();
-                    rhos.clear();
                     sys.clear();
                     yys.clear();
                     slope = dot(g, direction);
@@ -342,14 +342,12 @@ private:
                 yys.push_back(dot(y, y));
                 ss.push_back(std::move(s));
                 ys.push_back(std::move(y));
-                rhos.push_back(1.0 / sy);
                 sys.push_back(sy);
                 if (ss.size() > kHistory) {
                     spareS.swap(ss.front());
                     spareY.swap(ys.front());
                     ss.pop_front();
                     ys.pop_front();
-                    rhos.pop_front();
                     sys.pop_front();
                     yys.pop_front();
                 }
