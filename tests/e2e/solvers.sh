@@ -17,23 +17,7 @@ long=$(awk '/^\*NODE/{f=1;next} /^\*/{f=0} f' "$T/mesh.inp" | tr ',' '\n' | awk 
 # The air around it too: an exterior mesh up to the default outer sphere, smoothed.
 "$VDBMESH" -read "$T/sphere.vdb" -hex region=exterior -smooth -write "$T/exterior.msh" >"$T/log.txt" 2>&1 \
   || { cat "$T/log.txt"; exit 1; }
-# gmsh_reads DIR FILE: Gmsh reads DIR/FILE and finds every hex's Jacobian positive.
-gmsh_reads() {
-  cat > "$1/check.geo" <<GEO
-Merge "$2";
-Plugin(AnalyseMeshQuality).JacobianDeterminant = 1;
-Plugin(AnalyseMeshQuality).DimensionOfElements = 3;
-Plugin(AnalyseMeshQuality).CreateView = 0;
-Plugin(AnalyseMeshQuality).Run;
-GEO
-  local out minj
-  out=$(cd "$1" && gmsh -0 -nopopup check.geo 2>&1)
-  minj=$(echo "$out" | sed -n 's/.*minJ *= *\([-+0-9.eE]*\),.*/\1/p' | head -1)
-  [ -n "$minj" ] || { echo "gmsh gave no Jacobian report for $2:"; echo "$out" | tail -20; exit 1; }
-  "$PY" -c "import sys; sys.exit(0 if float('$minj') > 0 else 1)" \
-    || { echo "gmsh: $2 has a non-positive Jacobian (minJ=$minj)"; exit 1; }
-  echo "gmsh reads $2: minJ=$minj"
-}
+source "$SRC/tests/e2e/lib/gmsh_reads.sh"
 for f in mesh.msh mesh.vtk exterior.msh; do gmsh_reads "$T" "$f"; done
 "$PY" "$SRC/tests/e2e/patch_test.py" "$T"
 # An adaptive mesh as refinement leaves it (no smoothing): its transition templates solve too.

@@ -5,6 +5,7 @@
 #include "vdbmesh/quality/Quality.h"
 
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/quality/JacobianBound.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -22,12 +23,15 @@ namespace {
 /// way whatever the number of threads, so sums are added in the same order.
 constexpr size_t kGrain = 4096;
 
-/// Pass 1: the metrics of every element, each written to its own slot.
+/// Pass 1: the metrics of every element, each written to its own slot; for a hex not
+/// inverted at the metric's points, whether it is anywhere inside (inside[e] = 1 + the
+/// HexValidity), else inside[e] = 0.
 template <typename MeshT>
 struct MeasureElements {
     const MeshT* mesh;
     Convention convention;
     MetricValues* out;
+    char* inside;
 
     void operator()(const tbb::blocked_range<size_t>& range) const;
 };
@@ -39,6 +43,7 @@ void MeasureElements<HexMesh>::operator()(const tbb::blocked_range<size_t>& rang
     for (size_t e = range.begin(); e != range.end(); ++e) {
         for (int k = 0; k < 8; ++k) x[k] = mesh->points[mesh->hexes[e][k]];
         out[e] = hexMetrics(x, convention);
+        inside[e] = out[e][int(Metric::Jacobian)] > 0 ? char(1 + int(hexJacobianBound(x).validity)) : 0;
     }
 }
 
@@ -49,6 +54,7 @@ void MeasureElements<QuadMesh>::operator()(const tbb::blocked_range<size_t>& ran
     for (size_t e = range.begin(); e != range.end(); ++e) {
         for (int k = 0; k < 4; ++k) x[k] = mesh->points[mesh->quads[e][k]];
         out[e] = quadMetrics(x, convention);
+        inside[e] = 0;
     }
 }
 
@@ -178,8 +184,9 @@ QualityReport measure(const MeshT& mesh, const std::vector<std::array<Index, N>>
 {
     const size_t elements = cells.size();
     std::vector<MetricValues> values(elements);
+    std::vector<char> inside(elements);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, elements, 1024),
-                      MeasureElements<MeshT>{&mesh, c, values.data()});
+                      MeasureElements<MeshT>{&mesh, c, values.data(), inside.data()});
 
     SumStats sums(values.data());
     tbb::parallel_deterministic_reduce(tbb::blocked_range<size_t>(0, elements, kGrain), sums);
@@ -190,6 +197,8 @@ QualityReport measure(const MeshT& mesh, const std::vector<std::array<Index, N>>
     report.vertices = mesh.points.size();
     report.elements = elements;
     report.inverted = sums.inverted;
+    report.foldedInside = size_t(std::count(inside.begin(), inside.end(), char(1 + int(HexValidity::Negative))));
+    report.undecidedInside = size_t(std::count(inside.begin(), inside.end(), char(1 + int(HexValidity::Undecided))));
     if (elements > 0) {
         report.above02 = double(sums.above02) / double(elements);
         report.above05 = double(sums.above05) / double(elements);

@@ -97,6 +97,11 @@ struct QualityReport {
     std::string elementType;           ///< "hex" or "quad"
     Convention convention = Convention::WorstCorner;
     size_t vertices = 0, elements = 0, inverted = 0; ///< inverted: Jacobian <= 0
+    /// Hexes not inverted at the convention's points whose Jacobian determinant is <= 0
+    /// somewhere inside (a fold between the points, which solvers' quadrature points can land
+    /// in), and those the whole-element bound left undecided (within rounding of 0): see
+    /// JacobianBound.h. Always 0 for quads.
+    size_t foldedInside = 0, undecidedInside = 0;
     std::array<MetricStats, kMetricCount> metrics;
     double above02 = 0, above05 = 0, above08 = 0; ///< fraction with scaled Jacobian above
     /// The element of the smallest scaled Jacobian (an undefined one first; the lowest index

@@ -81,6 +81,10 @@ std::string formatQualityTable(const QualityReport& report)
     }
     out << "inverted: " << report.inverted << "   scaled Jacobian > 0.2: " << percent(report.above02)
         << "  > 0.5: " << percent(report.above05) << "  > 0.8: " << percent(report.above08) << "\n";
+    if (report.elementType == "hex")
+        out << "folded inside (Jacobian <= 0 between the measured points, by its Bernstein bound): "
+            << report.foldedInside
+            << (report.undecidedInside ? "   undecided: " + std::to_string(report.undecidedInside) : "") << "\n";
     if (report.elements > 0) {
         const Vec3& c = report.worstCentre;
         out << "worst scaled Jacobian: " << report.elementType << " " << report.worstElement

@@ -9,6 +9,7 @@
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/quality/Quality.h"
 #include "vdbmesh/smooth/ElementModels.h"
+#include "vdbmesh/smooth/FoldRepair.h"
 #include "vdbmesh/smooth/WorstZone.h"
 
 #include <sstream>
@@ -144,6 +145,24 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                                       std::to_string(patches.worstAfter));
             }
         }
+        if constexpr (std::is_same_v<Model, HexModel>) {
+            // Verdict's 9 points can all be positive around a fold between them (an edge
+            // midpoint, a face centre): the whole-element bound finds those, and a last search
+            // moves their vertices until it shows them valid everywhere.
+            StageClock foldClock(&r.times);
+            const FoldRepairReport folds =
+                repairFoldedHexes(model.elements(), mesh.points, improver.kinds(), improver.tags(),
+                                  improver.incident(), options.moveBoundary ? project : SurfaceProjector(),
+                                  options.targetCondition, options.featureFloor);
+            foldClock.mark("fold repair");
+            r.foldedBefore = folds.folded;
+            if (folds.folded)
+                r.notes.push_back("optimization: " + std::to_string(folds.repaired) + " of " +
+                                  std::to_string(folds.folded) +
+                                  " hexes folded between Verdict's points (Jacobian <= 0 inside, by its "
+                                  "Bernstein bound) made valid everywhere (" +
+                                  std::to_string(folds.moves) + " vertex moves)");
+        }
         r.tethered = improver.tethered();
         if (r.tethered)
             r.notes.push_back("optimization: " + std::to_string(r.tethered) +
@@ -166,9 +185,13 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                           "Jacobian; the input points are kept");
     }
     r.invertedAfter = after.inverted;
+    r.foldedAfter = after.foldedInside + after.undecidedInside;
     r.minScaledJacobianAfter = after.metrics[int(Metric::ScaledJacobian)].worst;
     r.maxConditionAfter = after.metrics[int(Metric::Condition)].worst;
     clock.mark("measure");
+    if (r.foldedAfter)
+        r.notes.push_back("WARNING: " + std::to_string(r.foldedAfter) +
+                          " hex(es) fold inside (Jacobian <= 0 between Verdict's points, or not shown positive)");
     if (r.invertedAfter)
         r.notes.push_back("WARNING: " + std::to_string(r.invertedAfter) +
                           " element(s) still inverted: their vertices are fixed, or no move of one vertex "

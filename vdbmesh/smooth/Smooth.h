@@ -36,6 +36,11 @@
 /// classes (greedy colouring in vertex order; no two vertices of one colour share an element),
 /// each class in parallel, so results do not depend on the thread count.
 ///
+/// On hex meshes, last: a hex valid at Verdict's 9 points can still fold between them (det J
+/// <= 0 at an edge midpoint or a face centre, where a solver's quadrature points can land);
+/// the whole-element Bernstein bound (vdbmesh/quality/JacobianBound.h) finds those, and their
+/// vertices move until it shows them valid everywhere (FoldRepair.h), under the same floor.
+///
 /// Quality is measured as vdbmesh/quality does in its Verdict convention: a hex's scaled
 /// Jacobian and Jacobian at its 8 corners and its centre, its condition number at the 8 corners;
 /// a quad's corners signed by its centre normal.
@@ -181,6 +186,9 @@ struct SmoothOptions {
 
 struct SmoothReport {
     size_t invertedBefore = 0, invertedAfter = 0;              ///< elements with Jacobian <= 0
+    /// Hexes valid at Verdict's points that fold inside (QualityReport::foldedInside, with the
+    /// undecided ones): before the fold repair, after smoothing. 0 for quads.
+    size_t foldedBefore = 0, foldedAfter = 0;
     double minScaledJacobianBefore = 0, minScaledJacobianAfter = 0; ///< Verdict convention
     double maxConditionBefore = 0, maxConditionAfter = 0;      ///< kMetricUndefined if inverted
     int untanglePasses = 0;    ///< untangling passes run

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# A smoothed hex mesh of a real MRI scan (Debian's brainsmall.den, libvolpack1-dev), whose thin
+# noisy structures fold hexes between Verdict's 9 points: vdbmesh's whole-element bound reports
+# none left, and Gmsh, which bounds each hex's Jacobian over the whole element, finds every one
+# positive.
+set -euo pipefail
+VDBMESH=$1
+SRC=$2
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+PY=/usr/bin/python3
+source "$SRC/tests/e2e/lib/gmsh_reads.sh"
+(cd "$T" && apt-get download libvolpack1-dev >/dev/null 2>&1 && dpkg-deb -x libvolpack1-dev_*.deb pkg) \
+  || { echo "could not fetch libvolpack1-dev with apt-get download (needs the package archive)"; exit 1; }
+SCAN=$(find "$T/pkg" -name 'brainsmall.den*' | head -1)
+case "$SCAN" in *.gz) gzip -dk "$SCAN"; SCAN=${SCAN%.gz} ;; esac
+"$VDBMESH" -read "$SCAN" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=1 -smooth \
+  -quality convention=verdict -write "$T/mri.msh" >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+grep -q "^inverted: 0 " "$T/log.txt" || { echo "inverted hexes:"; cat "$T/log.txt"; exit 1; }
+grep -q "^folded inside .*: 0$" "$T/log.txt" || { echo "hexes fold inside:"; cat "$T/log.txt"; exit 1; }
+gmsh_reads "$T" mri.msh
