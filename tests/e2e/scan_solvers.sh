@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # A smoothed hex mesh of a real MRI scan (Debian's brainsmall.den, libvolpack1-dev), whose thin
 # noisy structures fold hexes between Verdict's 9 points: vdbmesh's whole-element bound reports
-# none left, and Gmsh, which bounds each hex's Jacobian over the whole element, finds every one
-# positive.
+# none left, Gmsh, which bounds each hex's Jacobian over the whole element, finds every one
+# positive, and CalculiX solves a patch test on it.
 set -euo pipefail
 VDBMESH=$1
 SRC=$2
@@ -15,7 +15,8 @@ source "$SRC/tests/e2e/lib/gmsh_reads.sh"
 SCAN=$(find "$T/pkg" -name 'brainsmall.den*' | head -1)
 case "$SCAN" in *.gz) gzip -dk "$SCAN"; SCAN=${SCAN%.gz} ;; esac
 "$VDBMESH" -read "$SCAN" dims=128,128,84 offset=62 type=uint8 iso=60 -hex level=1 -smooth \
-  -quality convention=verdict -write "$T/mri.msh" >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
+  -quality convention=verdict -write "$T/mri.msh" "$T/mesh.inp" >"$T/log.txt" 2>&1 || { cat "$T/log.txt"; exit 1; }
 grep -q "^inverted: 0 " "$T/log.txt" || { echo "inverted hexes:"; cat "$T/log.txt"; exit 1; }
 grep -q "^folded inside .*: 0$" "$T/log.txt" || { echo "hexes fold inside:"; cat "$T/log.txt"; exit 1; }
 gmsh_reads "$T" mri.msh
+"$PY" "$SRC/tests/e2e/patch_test.py" "$T"
