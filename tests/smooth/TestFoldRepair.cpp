@@ -3,6 +3,7 @@
 // Bernstein bound finds det J <= 0): the repair must leave every hex valid everywhere, none
 // inverted at the 9 points, the worst scaled Jacobian no lower than the floor it allows, and
 // the same points for 1 and 2 threads.
+#include "quality/QualityTestUtil.h"
 #include "support/MeshChecks.h"
 #include "vdbmesh/quality/JacobianBound.h"
 #include "vdbmesh/quality/Quality.h"
@@ -18,18 +19,6 @@ using namespace vdbmesh;
 using namespace vdbmesh::smooth::internal;
 
 namespace {
-
-/// A box with random edge lengths, each node moved by up to @a noise (the quality tests'
-/// randomHex, without the rotation).
-std::array<Vec3, 8> randomHex(std::mt19937& rng, double noise)
-{
-    std::uniform_real_distribution<double> size(0.5, 2.0), jitter(-noise, noise);
-    const double a = size(rng), b = size(rng), c = size(rng);
-    std::array<Vec3, 8> x{{Vec3(0, 0, 0), Vec3(a, 0, 0), Vec3(a, b, 0), Vec3(0, b, 0), Vec3(0, 0, c),
-                           Vec3(a, 0, c), Vec3(a, b, c), Vec3(0, b, c)}};
-    for (Vec3& p : x) p += Vec3(jitter(rng), jitter(rng), jitter(rng));
-    return x;
-}
 
 HexMesh singleHex(const std::array<Vec3, 8>& x)
 {
@@ -47,7 +36,7 @@ TEST(FoldRepair, FoldsBetweenVerdictPointsAreRepaired)
     std::mt19937 rng(2026);
     int found = 0, repairedWithHalfFixed = 0;
     for (int trial = 0; trial < 40000 && found < 4; ++trial) {
-        const HexMesh mesh = singleHex(randomHex(rng, 0.6));
+        const HexMesh mesh = singleHex(vdbmesh::testing::randomHex(rng, 0.6));
         const QualityReport before = measureQuality(mesh, Convention::Verdict);
         if (before.inverted > 0 || before.foldedInside == 0) continue;
         ++found;
