@@ -5,6 +5,7 @@
 // check of the hex conversion table.
 #include "support/MeshChecks.h"
 #include "vdbmesh/core/ElementGeometry.h"
+#include "vdbmesh/quality/JacobianBound.h"
 #include "vdbmesh/refine/Refine.h"
 #include "vdbmesh/refine/Templates.h"
 
@@ -207,9 +208,14 @@ TEST(HexTemplates, CountsValidityVolumeAndFaces)
             // templates is 1/sqrt(3) (corner), 0.477 (edge) and 0.500 (face) with their interior
             // points placed (scripts/template_search.py); at the lattice points the edge and face
             // templates had 1/sqrt(6) = 0.408 and 1/sqrt(10) = 0.316.
-            for (const Hex& h : m.hexes)
+            for (const Hex& h : m.hexes) {
                 EXPECT_GT(hexMinScaledCornerJacobian(h, [&](Index i) { return m.points[i]; }), 0.47)
                     << "pattern " << p;
+                // ... over the whole element, not only at its corners (JacobianBound.h).
+                std::array<Vec3, 8> x;
+                for (int k = 0; k < 8; ++k) x[k] = m.points[h[k]];
+                EXPECT_EQ(hexJacobianBound(x).validity, HexValidity::Positive) << "pattern " << p;
+            }
             EXPECT_NEAR(test::hexVolume(m), 1.0, 1e-12) << "pattern " << p;
             const test::HexCheck check = test::checkHexes(m);
             EXPECT_TRUE(check.conforming) << "pattern " << p << ": " << check.problem;
