@@ -1,8 +1,9 @@
-// The fold repair (FoldRepair.h) on blocks of unit hexes whose interior vertices are jittered
-// until some hex is valid at Verdict's 9 points yet folds between them (its whole-element
-// Bernstein bound finds det J <= 0): the repair must leave every hex valid everywhere, none
-// inverted at the 9 points, the worst scaled Jacobian no lower than the floor it allows, and
-// the same points for 1 and 2 threads.
+// The fold repair (FoldRepair.h) on random hexes valid at Verdict's 9 points that fold between
+// them (their whole-element Bernstein bound finds det J <= 0): with every corner free the repair
+// must make each valid everywhere; with its top face fixed (a boundary face whose vertices stay)
+// it must either do so or leave the hex as it was; in both, none inverted at the 9 points, the
+// worst scaled Jacobian no lower than before, and the same points for 1 and 2 threads. (Random
+// jitter of a block's interior vertices gives such folds too rarely to find: it inverts first.)
 #include "quality/QualityTestUtil.h"
 #include "support/MeshChecks.h"
 #include "vdbmesh/quality/JacobianBound.h"
@@ -53,7 +54,7 @@ TEST(FoldRepair, FoldsBetweenVerdictPointsAreRepaired)
                 tbb::global_control control(tbb::global_control::max_allowed_parallelism, threads);
                 points[threads - 1] = mesh.points;
                 reports[threads - 1] =
-                    repairFoldedHexes(mesh.hexes, points[threads - 1], kinds, tags, incident, SurfaceProjector(), 3.0, 0.3);
+                    repairFoldedHexes(mesh.hexes, points[threads - 1], kinds, tags, incident, SurfaceProjector(), 3.0);
             }
             EXPECT_EQ(points[0], points[1]) << "trial " << trial;
             HexMesh repaired = mesh;
@@ -61,7 +62,7 @@ TEST(FoldRepair, FoldsBetweenVerdictPointsAreRepaired)
             const QualityReport after = measureQuality(repaired, Convention::Verdict);
             EXPECT_EQ(reports[1].folded, 1u) << "trial " << trial;
             EXPECT_EQ(after.inverted, 0u) << "trial " << trial;
-            EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, std::min(worstBefore, 0.3)) << "trial " << trial;
+            EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, worstBefore) << "trial " << trial;
             if (!fixedTop) {
                 EXPECT_EQ(reports[1].repaired, 1u) << "trial " << trial;
             } else {

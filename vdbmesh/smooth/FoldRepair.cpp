@@ -198,7 +198,7 @@ private:
 FoldRepairReport repairFoldedHexes(const std::vector<Hex>& hexes, std::vector<Vec3>& points,
                                    const std::vector<Kind>& kinds, const std::vector<int>& tags,
                                    const Adjacency& incident, const SurfaceProjector& project,
-                                   double ceilingCondition, double lowestFloor)
+                                   double ceilingCondition)
 {
     FoldRepairReport report;
     Repairer repairer(hexes, points, kinds, tags, incident, project);
@@ -224,15 +224,12 @@ FoldRepairReport repairFoldedHexes(const std::vector<Hex>& hexes, std::vector<Ve
     // Features stay where they are unless the fold needs them (a boundary face of sharp-edge
     // vertices folded over itself): then they slide on their surface; then boundary vertices
     // leave it (where a thin element spans a bump of a scan's surface). The mesh's worst
-    // scaled Jacobian holds unless none of that repairs the fold: then it may drop to
-    // lowestFloor (a fold inside is worse for a solver than a worse corner). Each measure
-    // (depth 0 and kFoldDepth) in turn.
-    const double low = std::min(worst.first, lowestFloor);
-    const Attempt attempts[] = {
-        {false, worst.first, 0},        {false, worst.first, kFoldDepth},      {true, worst.first, 0},
-        {true, worst.first, kFoldDepth}, {true, worst.first, 0, true},          {true, worst.first, kFoldDepth, true},
-        {true, low, 0},                  {true, low, kFoldDepth},               {true, low, 0, true},
-        {true, low, kFoldDepth, true}};
+    // scaled Jacobian holds throughout: attempts that let it drop to the feature floor (0.3)
+    // repaired no more of the adaptive MRI mesh's folds (2 of 13 either way) and cost it
+    // 0.355 -> 0.351. Each measure (depth 0 and kFoldDepth) in turn.
+    const double floor = worst.first;
+    const Attempt attempts[] = {{false, floor, 0},      {false, floor, kFoldDepth},      {true, floor, 0},
+                                {true, floor, kFoldDepth}, {true, floor, 0, true},      {true, floor, kFoldDepth, true}};
     for (size_t h = 0; h < hexes.size(); ++h) {
         if (!folded[h]) continue;
         ++report.folded;

@@ -30,16 +30,16 @@ struct FoldRepairReport {
 /// (a scaled Jacobian's bound), for each hex not shown valid everywhere; among moves that leave
 /// none, the one with the best scaled Jacobian. A move is kept only if every incident hex keeps
 /// its Verdict scaled Jacobian at or above min(its own, the floor) and its condition number at
-/// or under max(its own, @a ceilingCondition, the mesh's worst at the start). Rounds over a
-/// folded hex's vertices until it is valid or no move is kept, in three attempts, each only
-/// if the one before left the fold: (1) the floor is the mesh's worst scaled Jacobian at the
-/// start and Edge / Fixed vertices stay; (2) they slide on their surface (a boundary face of
-/// sharp-edge vertices folded over itself); (3) the floor drops to min(that worst,
-/// @a lowestFloor), since a fold inside is worse for a solver than a worse corner.
+/// or under max(its own, @a ceilingCondition, the mesh's worst at the start), where the floor
+/// is the mesh's worst scaled Jacobian at the start: the repair never lowers it. Rounds over a
+/// folded hex's vertices until it is valid or no move is kept, in attempts each only if the
+/// one before left the fold, and each from the hex as it was (a fold none repairs stays as
+/// it was): (1) Edge and Fixed vertices stay; (2) they slide on their surface (a boundary face
+/// of sharp-edge vertices folded over itself); (3) boundary vertices may leave their surface.
 FoldRepairReport repairFoldedHexes(const std::vector<Hex>& hexes, std::vector<Vec3>& points,
                                    const std::vector<Kind>& kinds, const std::vector<int>& tags,
                                    const Adjacency& incident, const SurfaceProjector& project,
-                                   double ceilingCondition, double lowestFloor);
+                                   double ceilingCondition);
 
 } // namespace internal
 } // namespace smooth

@@ -153,7 +153,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
             const FoldRepairReport folds =
                 repairFoldedHexes(model.elements(), mesh.points, improver.kinds(), improver.tags(),
                                   improver.incident(), options.moveBoundary ? project : SurfaceProjector(),
-                                  options.targetCondition, options.featureFloor);
+                                  options.targetCondition);
             foldClock.mark("fold repair");
             r.foldedBefore = folds.folded;
             if (folds.folded)
