@@ -41,6 +41,10 @@ TEST(FoldRepair, FoldsBetweenVerdictPointsAreRepaired)
         const QualityReport before = measureQuality(mesh, Convention::Verdict);
         if (before.inverted > 0 || before.foldedInside == 0) continue;
         ++found;
+        // The table names it, as the worst element (one hex: index 0 at the mean of its points).
+        EXPECT_EQ(before.firstFolded, 0u);
+        EXPECT_NE(formatQualityTable(before).find("first folded: hex 0 at ("), std::string::npos)
+            << formatQualityTable(before);
         const double worstBefore = before.metrics[int(Metric::ScaledJacobian)].worst;
         const std::vector<int> tags(8, -1);
         const Adjacency incident = incidentElements(mesh.hexes, 8);

@@ -199,6 +199,11 @@ QualityReport measure(const MeshT& mesh, const std::vector<std::array<Index, N>>
     report.inverted = sums.inverted;
     report.foldedInside = size_t(std::count(inside.begin(), inside.end(), char(1 + int(HexValidity::Negative))));
     report.undecidedInside = size_t(std::count(inside.begin(), inside.end(), char(1 + int(HexValidity::Undecided))));
+    const auto folded = std::find_if(inside.begin(), inside.end(), [](char c) { return c > 1; });
+    if (folded != inside.end()) {
+        report.firstFolded = size_t(folded - inside.begin());
+        report.firstFoldedCentre = elementCentre(mesh.points, cells[report.firstFolded]);
+    }
     if (elements > 0) {
         report.above02 = double(sums.above02) / double(elements);
         report.above05 = double(sums.above05) / double(elements);

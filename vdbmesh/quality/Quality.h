@@ -102,6 +102,9 @@ struct QualityReport {
     /// in), and those the whole-element bound left undecided (within rounding of 0): see
     /// JacobianBound.h. Always 0 for quads.
     size_t foldedInside = 0, undecidedInside = 0;
+    /// The first of those (lowest index), and its centre; meaningless when there are none.
+    size_t firstFolded = 0;
+    Vec3 firstFoldedCentre{0.0};
     std::array<MetricStats, kMetricCount> metrics;
     double above02 = 0, above05 = 0, above08 = 0; ///< fraction with scaled Jacobian above
     /// The element of the smallest scaled Jacobian (an undefined one first; the lowest index

@@ -85,6 +85,11 @@ std::string formatQualityTable(const QualityReport& report)
         out << "folded inside (Jacobian <= 0 between the measured points, by its Bernstein bound): "
             << report.foldedInside
             << (report.undecidedInside ? "   undecided: " + std::to_string(report.undecidedInside) : "") << "\n";
+    if (report.foldedInside + report.undecidedInside > 0) {
+        const Vec3& c = report.firstFoldedCentre;
+        out << "first folded: hex " << report.firstFolded << " at (" << formatValue(c.x()) << ", "
+            << formatValue(c.y()) << ", " << formatValue(c.z()) << ")\n";
+    }
     if (report.elements > 0) {
         const Vec3& c = report.worstCentre;
         out << "worst scaled Jacobian: " << report.elementType << " " << report.worstElement
