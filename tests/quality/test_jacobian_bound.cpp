@@ -51,9 +51,7 @@ TEST(JacobianBound, CoefficientsReproduceTheDeterminant)
         // Corner coefficients are the corner Jacobians of the metrics.
         for (int c = 0; c < 8; ++c) {
             const auto e = hexCornerEdges(x, c);
-            const int i = (c == 1 || c == 2 || c == 5 || c == 6) ? 2 : 0;
-            const int j = (c == 2 || c == 3 || c == 6 || c == 7) ? 2 : 0;
-            const int k = c >= 4 ? 2 : 0;
+            const int i = kOnFarFace[c][0] ? 2 : 0, j = kOnFarFace[c][1] ? 2 : 0, k = kOnFarFace[c][2] ? 2 : 0;
             EXPECT_NEAR(b[9 * i + 3 * j + k], tripleProduct(e[0], e[1], e[2]), 1e-12);
         }
     }
@@ -65,6 +63,7 @@ TEST(JacobianBound, BoxIsPositiveWithItsVolumeAsBound)
     EXPECT_EQ(r.validity, HexValidity::Positive);
     EXPECT_NEAR(r.lower, 6.0, 1e-12);
     EXPECT_NEAR(r.sampled, 6.0, 1e-12);
+    EXPECT_NEAR(hexScaledJacobianLowerBound(boxHex(1, 2, 3), 2), 1.0, 1e-12);
 }
 
 TEST(JacobianBound, AgreesWithDenseSamplingOnRandomHexes)

@@ -31,6 +31,12 @@ struct Tangents {
     EdgeVectors u, v, w; ///< x_u(v, w), x_v(u, w), x_w(u, v)
 };
 
+/// The mean length of the four edge vectors.
+double meanLength(const EdgeVectors& e)
+{
+    return 0.25 * (e.e00.length() + e.e10.length() + e.e01.length() + e.e11.length());
+}
+
 Tangents tangentsOf(const std::array<Vec3, 8>& x)
 {
     return {{x[1] - x[0], x[2] - x[3], x[5] - x[4], x[6] - x[7]},
@@ -124,6 +130,13 @@ Coefficients hexJacobianCoefficients(const std::array<Vec3, 8>& x)
 double hexJacobianLowerBound(const std::array<Vec3, 8>& x, int depth)
 {
     return leastAfterSplits(hexJacobianCoefficients(x), depth);
+}
+
+double hexScaledJacobianLowerBound(const std::array<Vec3, 8>& x, int depth)
+{
+    const Tangents t = tangentsOf(x);
+    const double lengths = meanLength(t.u) * meanLength(t.v) * meanLength(t.w);
+    return lengths > 0 ? leastAfterSplits(hexJacobianCoefficients(x), depth) / lengths : -1.0;
 }
 
 HexJacobianBound hexJacobianBound(const std::array<Vec3, 8>& x, int maxDepth)

@@ -43,6 +43,11 @@ HexJacobianBound hexJacobianBound(const std::array<Vec3, 8>& x, int maxDepth = 6
 /// quarter per level, the pieces' coefficients converging quadratically to the values).
 double hexJacobianLowerBound(const std::array<Vec3, 8>& x, int depth);
 
+/// hexJacobianLowerBound(x, depth) over the product of the hex's mean edge lengths along u, v
+/// and w: a lower bound of a scaled Jacobian over the whole element (1 for a box), -1 for a hex
+/// with an axis of zero length.
+double hexScaledJacobianLowerBound(const std::array<Vec3, 8>& x, int depth);
+
 /// det J of the trilinear hex @a x at (u, v, w) in the unit cube: the exact value the bound
 /// bounds (at a corner, that corner's Jacobian).
 double hexJacobianAt(const std::array<Vec3, 8>& x, const Vec3& uvw);

@@ -26,14 +26,8 @@ constexpr int kFoldDepth = 2;
 constexpr int kRounds = 20;                                         ///< rounds over a hex's vertices
 constexpr double kSteps[] = {0.25, 0.125, 0.0625, 0.03125, 0.015625}; ///< of the local size
 
-/// The four edges along each parameter axis of a hex (u, v, w; VTK order).
-constexpr int kAxisEdges[3][4][2] = {{{0, 1}, {3, 2}, {4, 5}, {7, 6}},
-                                     {{0, 3}, {1, 2}, {4, 7}, {5, 6}},
-                                     {{0, 4}, {1, 5}, {2, 6}, {3, 7}}};
-
 struct Attempt {
     bool relaxed; ///< feature vertices slide on their surface
-    double floor; ///< the scaled Jacobian no hex may drop under (unless it already was)
     int depth;    ///< the fold measure's splits (kFoldDepth)
     bool offSurface = false; ///< boundary vertices move freely, off their surface
 };
@@ -51,7 +45,13 @@ public:
     {
     }
 
-    void setCeiling(double ceilingCondition) { mCeiling = ceilingCondition; }
+    /// No hex may drop under scaled Jacobian @a floorScaled or rise over condition number
+    /// @a ceilingCondition, unless it already was.
+    void setLimits(double floorScaled, double ceilingCondition)
+    {
+        mFloor = std::max(floorScaled, kMinValidCorner);
+        mCeiling = ceilingCondition;
+    }
 
     std::array<Vec3, 8> corners(Index h) const
     {
@@ -75,17 +75,16 @@ public:
 
     static double foldOf(const std::array<Vec3, 8>& x, int depth)
     {
-        if (hexJacobianBound(x).validity == HexValidity::Positive) return kValid;
-        double lengths = 1.0;
-        for (const auto& axis : kAxisEdges) {
-            double sum = 0;
-            for (const auto& e : axis) sum += (x[e[1]] - x[e[0]]).length();
-            lengths *= 0.25 * sum;
-        }
-        return lengths > 0 ? std::min(hexJacobianLowerBound(x, depth) / lengths, 0.0) : -1.0;
+        if (validEverywhere(x)) return kValid;
+        return std::min(hexScaledJacobianLowerBound(x, depth), 0.0);
     }
 
-    bool valid(Index h) const { return foldOf(corners(h), 0) == kValid; }
+    static bool validEverywhere(const std::array<Vec3, 8>& x)
+    {
+        return hexJacobianBound(x).validity == HexValidity::Positive;
+    }
+
+    bool valid(Index h) const { return validEverywhere(corners(h)); }
 
     /// Mean length of the hex edges at @a v.
     double localSize(Index v) const
@@ -115,7 +114,7 @@ public:
         }
     }
 
-    /// The best kept move of @a v by the pattern search under @a floorScaled; whether one was
+    /// The best kept move of @a v by the pattern search of @a attempt; whether one was
     /// kept.
     bool improve(Index v, const Attempt& attempt)
     {
@@ -168,11 +167,10 @@ private:
     bool outcome(Index v, const std::vector<HexState>& before, const Attempt& attempt, Outcome& o) const
     {
         o = {kValid, std::numeric_limits<double>::infinity()};
-        const double floor = std::max(attempt.floor, kMinValidCorner);
         const Index* around = mIncident.begin(v);
         for (size_t i = 0; i < before.size(); ++i) { // the cheap measures first
             const HexState s = state(around[i], attempt.depth, false);
-            if (s.scaled < std::min(before[i].scaled, floor)) return false;
+            if (s.scaled < std::min(before[i].scaled, mFloor)) return false;
             if (s.condition > std::max(before[i].condition, mCeiling)) return false;
             o.scaled = std::min(o.scaled, s.scaled);
         }
@@ -190,7 +188,7 @@ private:
     const std::vector<int>& mTags;
     const Adjacency& mIncident;
     const SurfaceProjector& mProject;
-    double mCeiling = 0;
+    double mFloor = 0, mCeiling = 0;
 };
 
 } // namespace
@@ -220,16 +218,15 @@ FoldRepairReport repairFoldedHexes(const std::vector<Hex>& hexes, std::vector<Ve
             return e;
         },
         [](Extremes a, Extremes b) { return Extremes(std::min(a.first, b.first), std::max(a.second, b.second)); });
-    repairer.setCeiling(std::max(ceilingCondition, worst.second));
+    repairer.setLimits(worst.first, std::max(ceilingCondition, worst.second));
     // Features stay where they are unless the fold needs them (a boundary face of sharp-edge
     // vertices folded over itself): then they slide on their surface; then boundary vertices
     // leave it (where a thin element spans a bump of a scan's surface). The mesh's worst
     // scaled Jacobian holds throughout: attempts that let it drop to the feature floor (0.3)
     // repaired no more of the adaptive MRI mesh's folds (2 of 13 either way) and cost it
     // 0.355 -> 0.351. Each measure (depth 0 and kFoldDepth) in turn.
-    const double floor = worst.first;
-    const Attempt attempts[] = {{false, floor, 0},      {false, floor, kFoldDepth},      {true, floor, 0},
-                                {true, floor, kFoldDepth}, {true, floor, 0, true},      {true, floor, kFoldDepth, true}};
+    const Attempt attempts[] = {{false, 0},      {false, kFoldDepth},      {true, 0},
+                                {true, kFoldDepth}, {true, 0, true},      {true, kFoldDepth, true}};
     for (size_t h = 0; h < hexes.size(); ++h) {
         if (!folded[h]) continue;
         ++report.folded;
