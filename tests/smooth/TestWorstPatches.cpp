@@ -23,16 +23,34 @@ struct Smoothing {
 };
 
 Smoothing smoothWith(const HexMesh& input, const SurfaceProjector& project, int zoneRounds, int patches,
-                     int threads)
+                     int threads, double blockEdges = SmoothOptions{}.zoneBlockEdges)
 {
     tbb::global_control c(tbb::global_control::max_allowed_parallelism, threads);
     Smoothing run{input, {}, {}};
     SmoothOptions o;
     o.zoneRounds = zoneRounds;
+    o.zoneBlockEdges = blockEdges;
     o.worstPatches = patches;
     smoothHexMesh(run.mesh, project, o, &run.report);
     run.quality = measureQuality(run.mesh, Convention::Verdict);
     return run;
+}
+
+constexpr double kVoxel = 0.012;
+
+/// The quality table's adaptive sphere (see the first test), built once for both tests.
+struct AdaptiveSphere {
+    Sample sample = test::smoothSample("sphere", kVoxel);
+    SurfaceProjector project = isosurfaceProjector(sample.volume, ContourOptions{});
+    HexMesh layered = test::refinedWithBufferLayer(sample, 3, project, [](const Vec3& p) {
+                          return (p - Vec3(0.7, 0, 0)).length() <= 0.5;
+                      }).layered;
+};
+
+const AdaptiveSphere& adaptiveSphere()
+{
+    static const AdaptiveSphere sphere;
+    return sphere;
 }
 
 } // namespace
@@ -44,11 +62,9 @@ Smoothing smoothWith(const HexMesh& input, const SurfaceProjector& project, int 
 // alternating (AlternateFaceTemplates.h): 0.543 one vertex at a time, 0.627 with the zone.
 TEST(WorstPatches, LiftTheWorstOfAnAdaptiveSphere)
 {
-    const double voxel = 0.012;
-    const Sample sample = test::smoothSample("sphere", voxel);
-    const SurfaceProjector project = isosurfaceProjector(sample.volume, ContourOptions{});
-    auto inRegion = [](const Vec3& p) { return (p - Vec3(0.7, 0, 0)).length() <= 0.5; };
-    const HexMesh layered = test::refinedWithBufferLayer(sample, 3, project, inRegion).layered;
+    const AdaptiveSphere& a = adaptiveSphere();
+    const SurfaceProjector& project = a.project;
+    const HexMesh& layered = a.layered;
 
     const SmoothOptions defaults;
     const Smoothing without = smoothWith(layered, project, 0, 0, 2);
@@ -67,12 +83,47 @@ TEST(WorstPatches, LiftTheWorstOfAnAdaptiveSphere)
     EXPECT_LE(conditionWith, std::max(3.0, conditionWithout) + 1e-9);
     const test::HexCheck h = test::checkHexes(with.mesh);
     EXPECT_TRUE(h.conforming) << h.problem;
-    const auto [mean, worst] = test::surfaceDistance(sample, with.mesh.points, with.mesh.boundary, voxel);
+    const auto [mean, worst] = test::surfaceDistance(a.sample, with.mesh.points, with.mesh.boundary, kVoxel);
     EXPECT_LT(mean, 0.05);
     EXPECT_LT(worst, 0.5);
 
     const Smoothing one = smoothWith(layered, project, defaults.zoneRounds, defaults.worstPatches, 1);
     size_t differ = 0;
     for (size_t v = 0; v < one.mesh.points.size(); ++v) differ += !(one.mesh.points[v] == with.mesh.points[v]);
+    EXPECT_EQ(differ, 0u);
+}
+
+// The zone in small blocks (cubes of 12 mean edges, 150 blocks in 6 rounds, each kept or undone
+// on its own, at once): it still lifts the worst without inverting or passing the condition
+// ceiling, and 1 and 2 threads give the same points.
+TEST(WorstPatches, ZoneBlocksAreIndependent)
+{
+    const AdaptiveSphere& a = adaptiveSphere();
+    const SurfaceProjector& project = a.project;
+    const HexMesh& layered = a.layered;
+
+    const Smoothing without = smoothWith(layered, project, 0, 0, 2);
+    const Smoothing two = smoothWith(layered, project, SmoothOptions{}.zoneRounds, 0, 2, 12.0);
+    size_t blocks = 0;
+    for (const std::string& note : two.report.notes) {
+        const size_t at = note.find(" blocks in ");
+        if (at == std::string::npos) continue;
+        const size_t start = note.rfind(", ", at);
+        blocks = std::stoul(note.substr(start + 2, at - start - 2));
+        std::printf("  %s\n", note.c_str());
+    }
+    EXPECT_GT(blocks, 20u) << "the zone must run in many blocks";
+    const double worstWithout = without.quality.metrics[int(Metric::ScaledJacobian)].worst;
+    const double worst = two.quality.metrics[int(Metric::ScaledJacobian)].worst;
+    EXPECT_EQ(two.quality.inverted, 0u);
+    EXPECT_GT(worst, worstWithout);
+    EXPECT_LE(two.quality.metrics[int(Metric::Condition)].worst,
+              std::max(3.0, without.quality.metrics[int(Metric::Condition)].worst) + 1e-9);
+    const test::HexCheck h = test::checkHexes(two.mesh);
+    EXPECT_TRUE(h.conforming) << h.problem;
+
+    const Smoothing one = smoothWith(layered, project, SmoothOptions{}.zoneRounds, 0, 1, 12.0);
+    size_t differ = 0;
+    for (size_t v = 0; v < one.mesh.points.size(); ++v) differ += !(one.mesh.points[v] == two.mesh.points[v]);
     EXPECT_EQ(differ, 0u);
 }

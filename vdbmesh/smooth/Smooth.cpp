@@ -116,15 +116,16 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                 StageClock zoneClock(&r.times);
                 ZoneOptions zoneOptions;
                 zoneOptions.rounds = options.zoneRounds;
+                zoneOptions.blockEdges = options.zoneBlockEdges;
                 const ZoneReport zoned = improveWorstZone(patchMesh, options.targetCondition, zoneOptions,
                                                           options.sharpness);
                 zoneClock.mark("worst zone");
                 if (zoned.worstAfter > zoned.worstBefore)
                     r.notes.push_back("optimization: the " + std::to_string(zoned.vertices) +
                                       " vertices of elements under scaled Jacobian " +
-                                      std::to_string(zoneOptions.below) + " and one ring more moved together (" +
-                                      std::to_string(zoned.kept) + " of " + std::to_string(zoned.rounds) +
-                                      " rounds kept), lifting the worst scaled Jacobian " +
+                                      std::to_string(zoneOptions.below) + " and one ring more moved together, " +
+                                      std::to_string(zoned.blocks) + " blocks in " + std::to_string(zoned.rounds) +
+                                      " rounds (" + std::to_string(zoned.kept) + " kept), lifting the worst scaled Jacobian " +
                                       std::to_string(zoned.worstBefore) + " -> " + std::to_string(zoned.worstAfter));
             }
             if (options.worstPatches > 0) {

@@ -182,6 +182,13 @@ struct SmoothOptions {
     /// around) move together, in at most this many rounds (see WorstZone.h): an adaptive mesh's
     /// transition templates, tied along its refinement front, rise together. 0: none.
     int zoneRounds = 6;
+    /// The zone descends in blocks, cubes of this many mean edge lengths (a vertex whose
+    /// elements reach past its cube waits for the next round, on a grid shifted by half a cube),
+    /// the blocks at once, each kept or undone on its own worst. The million-hex ROI sphere's
+    /// zone (122,770 vertices): one joint descent 18.6 s to 0.6036; cubes of 16 / 32 / 64 / 128
+    /// edges 5.3 / 8.2 / 10.6 / 12.9 s to 0.571 / 0.576 / 0.599 / 0.6026 after the patches:
+    /// the transition templates along the refinement front are tied over long distances.
+    double zoneBlockEdges = 128.0;
 };
 
 struct SmoothReport {

@@ -4,10 +4,17 @@
 /// energy at once. An adaptive mesh's transition templates repeat along the refinement front,
 /// each with its corners tied to its neighbours'; one patch at a time lifts them one by one
 /// (100 patches: adaptive torus 0.323 -> 0.555, ROI sphere 0.417 -> 0.565), the zone lifts them
-/// together (0.618 and 0.591 in 5.7 and 3.0 s). Internal to vdbmesh/smooth.
+/// together (0.618 and 0.591 in 5.7 and 3.0 s). A large zone descends in spatial blocks at
+/// once, each stopping and kept on its own (zoneBlocks): the million-hex ROI sphere's zone
+/// 18.6 -> 12.9 s, its worst 0.6036 -> 0.6026. Internal to vdbmesh/smooth.
 #pragma once
 
 #include "vdbmesh/smooth/WorstPatches.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <cstdint>
 
 namespace vdbmesh {
 namespace smooth {
@@ -33,10 +40,13 @@ struct ZoneOptions {
     double roundSharper = 1.5;
     double minGain = 1e-3;
     double conditionScale = 1.4; ///< as PatchOptions::conditionScale
+    /// The blocks' cube edge, in mean edge lengths of the zone (SmoothOptions::zoneBlockEdges).
+    double blockEdges = 128.0;
 };
 
 struct ZoneReport {
-    int rounds = 0, kept = 0;
+    int rounds = 0;
+    size_t blocks = 0, kept = 0; ///< blocks moved, blocks whose move stayed, over all rounds
     size_t vertices = 0; ///< moved in the first round
     double worstBefore = 0, worstAfter = 0;
 };
@@ -48,6 +58,52 @@ struct ZoneReport {
 /// no condition number passes the ceiling: @a conditionTarget or, if higher, the mesh's worst
 /// at the start. So the mesh's worst never drops. The elements are scored in parallel and
 /// summed in order: the result does not depend on the thread count.
+/// The zone's hood split into blocks that can descend at once: a cube grid of @a edge, moved
+/// by @a shift, assigns each vertex the cube of its point. A movable hood vertex joins its cube's
+/// block only if every vertex of every element around it lies in that cube, so no element holds
+/// free vertices of two blocks, and the blocks' elements are disjoint. The rest wait for a round
+/// whose grid is shifted. Blocks in cube order, each sorted.
+template <typename Model, typename LocalSize>
+std::vector<std::vector<Index>> zoneBlocks(const PatchMesh<Model, LocalSize>& mesh, const std::vector<Index>& hood,
+                                           double edge, double shift)
+{
+    const auto& elements = mesh.elements();
+    auto cube = [&](Index u) {
+        const Vec3& p = mesh.points[u];
+        auto axis = [&](int a) { return uint64_t(int64_t(std::floor((p[a] + shift) / edge)) + (1 << 20)) & 0x1fffff; };
+        return (axis(0) << 42) | (axis(1) << 21) | axis(2);
+    };
+    std::vector<std::pair<uint64_t, Index>> keyed;
+    for (Index v : hood) {
+        if (!mesh.movable(v)) continue;
+        const uint64_t key = cube(v);
+        bool inside = true;
+        for (const Index* e = mesh.incident.begin(v); inside && e != mesh.incident.end(v); ++e)
+            for (Index u : elements[*e])
+                if (cube(u) != key) {
+                    inside = false;
+                    break;
+                }
+        if (inside) keyed.emplace_back(key, v);
+    }
+    std::sort(keyed.begin(), keyed.end());
+    std::vector<std::vector<Index>> blocks;
+    for (size_t i = 0; i < keyed.size(); ++i) {
+        if (i == 0 || keyed[i].first != keyed[i - 1].first) blocks.emplace_back();
+        blocks.back().push_back(keyed[i].second);
+    }
+    return blocks;
+}
+
+/// Lifts the elements under ZoneOptions::below together (see the file comment): the movable
+/// vertices (PatchMesh::movable) of those elements and ZoneOptions::rings rings beyond descend
+/// the worst-first energy, block by block (zoneBlocks, cubes of ZoneOptions::blockEdges mean
+/// edges, shifted by half a cube every other round), the blocks at once. From its best iterate
+/// (Patch::descend with a ceiling) a block's move stays only if its worst scaled Jacobian rises,
+/// nothing inverts and no condition number passes the ceiling: @a conditionTarget or, if
+/// higher, the mesh's worst at the start. So the mesh's worst never drops. Each block's sums
+/// run in a fixed order and the blocks share no element: the result does not depend on the
+/// thread count.
 template <typename Model, typename LocalSize>
 ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double conditionTarget,
                             const ZoneOptions& options, double sharpness)
@@ -61,7 +117,7 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
     conditionTarget = std::max(conditionTarget, *std::max_element(condition.begin(), condition.end()));
     report.worstBefore = report.worstAfter = *std::min_element(scaled.begin(), scaled.end());
     sharpness *= options.sharper;
-    std::vector<char> seen(mesh.points.size(), 0);
+    std::vector<char> seen(mesh.points.size(), 0), inHood(mesh.points.size(), 0);
     for (int round = 0; round < options.rounds; ++round, sharpness *= options.roundSharper) {
         std::vector<Index> hood;
         for (size_t e = 0; e < elements.size(); ++e)
@@ -73,30 +129,58 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
                     }
         size_t frontier = 0;
         for (int ring = 0; ring < options.rings; ++ring) mesh.grow(hood, frontier, seen);
-        for (Index v : hood) seen[v] = 0;
-        auto parts = mesh.parts(hood);
-        if (parts.free.empty()) break;
-        if (round == 0) report.vertices = parts.free.size();
-        Patch<Model> patch(mesh.model, mesh.points, parts.free, std::move(parts.surface), parts.around,
-                           mesh.project);
-        const std::vector<Vec3> saved = patch.save();
-        const double ceiling = std::max(conditionTarget, parts.before.maxCondition);
-        patch.descend(patchEnergy(sharpness, options.conditionScale, parts.before), parts.size, options.iterations,
-                      ceiling);
-        ++report.rounds;
-        const LocalEval after = evaluateElements(mesh.model, parts.around, at, ScoreParams{});
-        const bool kept =
-            after.inverted == 0 && after.minScaled > parts.before.minScaled && after.maxCondition <= ceiling;
-        if (!kept) {
-            patch.restore(saved);
-            break;
+        for (Index v : hood) {
+            seen[v] = 0;
+            inHood[v] = 1;
         }
-        ++report.kept;
+        double edge = 0;
+        size_t edges = 0;
+        for (Index v : hood)
+            for (const Index* e = mesh.incident.begin(v); e != mesh.incident.end(v); ++e, ++edges)
+                edge += (mesh.points[elements[*e][0]] - mesh.points[elements[*e][1]]).length();
+        if (edges == 0) break;
+        edge = options.blockEdges * edge / double(edges);
+        const auto blocks = zoneBlocks(mesh, hood, edge, (round % 2 ? 0.75 : 0.25) * edge);
+        if (blocks.empty()) break;
+        std::vector<char> kept(blocks.size(), 0);
+        std::vector<size_t> moved(blocks.size(), 0);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t b = r.begin(); b != r.end(); ++b) {
+                auto parts = mesh.parts(blocks[b]);
+                if (parts.free.empty()) continue;
+                moved[b] = parts.free.size();
+                Patch<Model> patch(mesh.model, mesh.points, parts.free, std::move(parts.surface), parts.around,
+                                   mesh.project);
+                const std::vector<Vec3> saved = patch.save();
+                const double ceiling = std::max(conditionTarget, parts.before.maxCondition);
+                patch.descend(patchEnergy(sharpness, options.conditionScale, parts.before), parts.size,
+                              options.iterations, ceiling);
+                const LocalEval after = evaluateElements(mesh.model, parts.around, at, ScoreParams{});
+                kept[b] = after.inverted == 0 && after.minScaled > parts.before.minScaled &&
+                          after.maxCondition <= ceiling;
+                if (!kept[b]) patch.restore(saved);
+            }
+        });
+        ++report.rounds;
+        if (round == 0)
+            for (size_t m : moved) report.vertices += m;
+        const size_t keptBlocks = size_t(std::count(kept.begin(), kept.end(), 1));
+        report.kept += keptBlocks;
+        report.blocks += blocks.size();
         mesh.scoreAll(scaled, condition);
-        const double worst = *std::min_element(scaled.begin(), scaled.end());
+        const size_t worstAt = size_t(std::min_element(scaled.begin(), scaled.end()) - scaled.begin());
+        const double worst = scaled[worstAt];
         const double gained = worst - report.worstAfter;
         report.worstAfter = worst;
-        if (gained < options.minGain) break;
+        // A worst element held by a block border waits for the shifted grid of the next round.
+        for (const auto& block : blocks)
+            for (Index v : block) seen[v] = 1;
+        bool held = false;
+        for (Index v : elements[worstAt]) held = held || (mesh.movable(v) && !seen[v] && inHood[v]);
+        for (const auto& block : blocks)
+            for (Index v : block) seen[v] = 0;
+        for (Index v : hood) inHood[v] = 0;
+        if (gained < options.minGain && !held) break;
     }
     return report;
 }
