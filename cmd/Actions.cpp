@@ -123,9 +123,15 @@ std::vector<ActionSpec> makeActions()
         {{"smooth"}, "Improve quality: buffer layer (hexes), untangle, then optimize the worst "
                      "corners; boundary vertices stay on their surface",
          {geoOption(),
-          opt("buffer", T::Bool, "1", "hex meshes: insert a boundary buffer layer first (pillowing)"),
+          opt("buffer", T::Choice, "auto",
+              "hex meshes: insert a boundary buffer layer first (pillowing); auto: also smooth "
+              "without it where the layered mesh misses the quality target, keep the better",
+              {"auto", "1", "0"}),
           opt("iterations", T::Int, "100", "shape-optimization passes at most"),
           opt("target", T::Double, "3", "condition number to aim under"),
+          opt("tether", T::Double, "2",
+              "how far (in local element sizes) boundary vertices of poor elements may leave the "
+              "isosurface; 0 keeps every boundary vertex on it"),
           opt("zone", T::Int, "6",
               "hex meshes: rounds in which all elements under scaled Jacobian 0.65 move together"),
           opt("patches", T::Int, "100",

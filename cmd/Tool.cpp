@@ -492,27 +492,47 @@ void Tool::doSmooth(const ParsedAction& a)
     o.targetCondition = a.getDouble("target");
     o.worstPatches = a.getInt("patches");
     o.zoneRounds = a.getInt("zone");
+    o.surfaceTether = a.getDouble("tether");
+    if (!(o.surfaceTether >= 0)) throw UsageError("-smooth: tether= must be 0 or more");
     if (o.zoneRounds < 0) throw UsageError("-smooth: zone= must be 0 or more");
     if (o.iterations < 0) throw UsageError("-smooth: iterations= must be 0 or more");
     if (o.worstPatches < 0) throw UsageError("-smooth: patches= must be 0 or more");
     if (!(o.targetCondition >= 1.0)) throw UsageError("-smooth: target= must be at least 1 (the ideal condition number)");
-    const bool buffer = a.getBool("buffer");
+    const std::string buffer = a.getString("buffer");
     if (mDry) return;
     const SurfaceProjector project = isosurfaceProjector(*item.volume, item.options);
     SmoothReport report;
-    StageTimes times; // the buffer layer's, then the smoother's phases
     if (item.isHex) {
-        if (buffer && !item.buffered) {
-            BufferLayerReport layer;
-            StageClock clock(&times);
-            *item.hex = insertBufferLayer(*item.hex, BufferLayerOptions{}, &layer);
-            clock.mark("buffer layer");
+        // A mesh smoothed before keeps the layer it got then.
+        const BufferChoice choice = item.buffered || buffer == "0" ? BufferChoice::Off
+                                    : buffer == "1"               ? BufferChoice::On
+                                                                  : BufferChoice::Auto;
+        LayeredSmoothReport layered;
+        smoothHexMeshWithLayer(*item.hex, project, choice, o, &layered);
+        report = std::move(layered.smooth);
+        if (layered.layered) {
             item.buffered = true;
-            mNotes.push_back("buffer layer: " + std::to_string(layer.newHexes) + " hexes, " +
-                             std::to_string(layer.twins) + " inner vertices");
-            for (const std::string& note : layer.notes) mNotes.push_back(note);
+            mNotes.push_back("buffer layer: " + std::to_string(layered.layer.newHexes) + " hexes, " +
+                             std::to_string(layered.layer.twins) + " inner vertices");
+            for (const std::string& note : layered.layer.notes) mNotes.push_back(note);
         }
-        smoothHexMesh(*item.hex, project, o, &report);
+        if (layered.comparedBoth) {
+            // The two meshes' figures, the one with the layer first.
+            struct Figures {
+                double worst;
+                size_t inverted, folded;
+            };
+            const Figures kept{report.minScaledJacobianAfter, report.invertedAfter, report.foldedAfter};
+            const Figures other{layered.otherMinScaledJacobian, layered.otherInverted, layered.otherFolded};
+            const Figures& with = layered.layered ? kept : other;
+            const Figures& without = layered.layered ? other : kept;
+            std::ostringstream os;
+            os << "buffer=auto: with the layer, worst scaled Jacobian " << with.worst << ", " << with.inverted
+               << " inverted, " << with.folded << " folded inside; without it, " << without.worst << ", "
+               << without.inverted << ", " << without.folded << "; kept the mesh "
+               << (layered.layered ? "with" : "without") << " the layer";
+            mNotes.push_back(os.str());
+        }
     } else {
         smoothQuadMesh(*item.quad, project, o, &report);
     }
@@ -527,8 +547,7 @@ void Tool::doSmooth(const ParsedAction& a)
     for (const std::string& note : report.notes)
         if (mVerbose || note.rfind("WARNING", 0) == 0) mNotes.push_back(note);
     if (mVerbose) {
-        for (const auto& stage : report.times.stages) times.add(stage.first, stage.second);
-        mNotes.push_back(stageTimesLine(times) + " (" + std::to_string(report.passes) +
+        mNotes.push_back(stageTimesLine(report.times) + " (" + std::to_string(report.passes) +
                          " optimization passes)");
     }
 }

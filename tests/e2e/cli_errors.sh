@@ -49,6 +49,8 @@ absent "$T/a.obj"
 expect 2 "-quad: unknown option 'lvel' (did you mean level?)" -sphere -quad lvel=1
 expect 2 "-hex: option 'i' is ambiguous" -sphere -hex i=0
 expect 2 "-write: no mesh on the stack" -sphere voxel=0.1 -write "$T/b.vtu"
+expect 2 "-smooth: tether= must be 0 or more" -sphere voxel=0.1 -hex -smooth tether=-1 -write "$T/t.vtu"
+absent "$T/t.vtu"
 absent "$T/b.vtu"
 expect 2 "-quad: no volume on the stack" -quad -write "$T/c.obj"
 absent "$T/c.obj"

@@ -320,3 +320,52 @@ TEST(SmoothQuads, SurfaceQualityAndPlacement)
         EXPECT_LT(worst, 0.5) << name;
     }
 }
+
+namespace {
+
+/// @a contoured smoothed with @a choice.
+std::pair<HexMesh, LayeredSmoothReport> smoothedWith(const Sample& sample, const HexMesh& contoured,
+                                                     BufferChoice choice)
+{
+    std::pair<HexMesh, LayeredSmoothReport> run{contoured, {}};
+    smoothHexMeshWithLayer(run.first, isosurfaceProjector(sample.volume, ContourOptions{}), choice, SmoothOptions{},
+                           &run.second);
+    return run;
+}
+
+} // namespace
+
+// buffer=auto keeps the layer where the layered mesh meets the target (the sphere), and
+// otherwise the better of the two meshes, here the box without it (its grid needs no layer;
+// with one, its corners' hexes stay under 0.6): in both cases the very points of the explicit
+// choice, valid and conforming.
+TEST(BufferChoice, AutoKeepsTheBetterMesh)
+{
+    for (const std::string name : {"sphere", "box"}) {
+        SCOPED_TRACE(name);
+        const Sample sample = test::smoothSample(name, 0.1);
+        const HexMesh contoured = contourHexes(sample.volume, ContourOptions{});
+        const auto on = smoothedWith(sample, contoured, BufferChoice::On);
+        const auto off = smoothedWith(sample, contoured, BufferChoice::Off);
+        const auto automatic = smoothedWith(sample, contoured, BufferChoice::Auto);
+        const SmoothReport& a = on.second.smooth;
+        const SmoothReport& b = off.second.smooth;
+        std::printf("%s: with the layer %zu hexes, worst scaled Jacobian %.4f; without %zu, %.4f; auto kept %s\n",
+                    name.c_str(), on.first.hexes.size(), a.minScaledJacobianAfter, off.first.hexes.size(),
+                    b.minScaledJacobianAfter, automatic.second.layered ? "the layer" : "no layer");
+        const bool layerMeets = a.invertedAfter == 0 && a.foldedAfter == 0 && a.minScaledJacobianAfter >= 0.6;
+        EXPECT_EQ(automatic.second.comparedBoth, !layerMeets);
+        const bool keepLayer = layerMeets || b.minScaledJacobianAfter <= a.minScaledJacobianAfter;
+        EXPECT_EQ(automatic.second.layered, keepLayer);
+        const HexMesh& expected = keepLayer ? on.first : off.first;
+        ASSERT_EQ(automatic.first.points.size(), expected.points.size());
+        EXPECT_TRUE(automatic.first.points == expected.points);
+        EXPECT_EQ(automatic.first.hexes.size(), expected.hexes.size());
+        expectValidHexMesh(automatic.first);
+        EXPECT_GE(automatic.second.smooth.minScaledJacobianAfter,
+                  std::max(a.minScaledJacobianAfter, b.minScaledJacobianAfter));
+    }
+    // The box is the case where the choice matters.
+    const Sample box = test::smoothSample("box", 0.1);
+    EXPECT_FALSE(smoothedWith(box, contourHexes(box.volume, ContourOptions{}), BufferChoice::Auto).second.layered);
+}

@@ -215,6 +215,37 @@ struct SmoothReport {
 void smoothHexMesh(HexMesh& mesh, const SurfaceProjector& project, const SmoothOptions& options = {},
                    SmoothReport* report = nullptr);
 
+/// Whether smoothHexMeshWithLayer inserts a buffer layer first.
+enum class BufferChoice {
+    Off,
+    On,
+    /// With the layer; where that mesh is not valid everywhere (an inverted or folded hex) or
+    /// stays under SmoothOptions::targetScaledJacobian, the input is smoothed without the layer
+    /// too and the better of the two stays: fewer inverted hexes, then fewer folded, then the
+    /// higher worst scaled Jacobian. The layer lifts a smooth shape's boundary hexes (sphere
+    /// 0.41 -> 0.76, CAD part 0.30 -> 0.74); a coarse level of a noisy scan has boundary quads
+    /// bent too much for a thin layer under them (MRI level 1: 0.316 with, 0.417 without;
+    /// adaptive MRI: 11 hexes folded inside with, none and 0.312 without), and a box's grid
+    /// needs none (0.577 with, 1 without).
+    Auto
+};
+
+struct LayeredSmoothReport {
+    bool layered = false;      ///< the kept mesh has the buffer layer
+    bool comparedBoth = false; ///< Auto smoothed without the layer too
+    BufferLayerReport layer;   ///< of the layer inserted (if any)
+    SmoothReport smooth;       ///< of the kept mesh
+    /// Auto, both smoothed: the other mesh's worst scaled Jacobian, inverted and folded hexes.
+    double otherMinScaledJacobian = 0;
+    size_t otherInverted = 0, otherFolded = 0;
+};
+
+/// A buffer layer (insertBufferLayer, by @a choice) and smoothHexMesh, in place. The report's
+/// times have the layer's, then the smoother's phases (and, where Auto smoothed twice, the
+/// second smoothing's whole time).
+void smoothHexMeshWithLayer(HexMesh& mesh, const SurfaceProjector& project, BufferChoice choice,
+                            const SmoothOptions& options = {}, LayeredSmoothReport* report = nullptr);
+
 /// The same for a quad surface: every vertex slides on surface `tags` of its quads.
 void smoothQuadMesh(QuadMesh& mesh, const SurfaceProjector& project, const SmoothOptions& options = {},
                     SmoothReport* report = nullptr);

@@ -1,0 +1,70 @@
+/// @file SmoothWithLayer.cpp
+/// @brief smoothHexMeshWithLayer (Smooth.h): the buffer layer by choice, then the smoother;
+/// Auto keeps the better of the meshes with and without the layer.
+
+#include "vdbmesh/smooth/Smooth.h"
+
+#include <tuple>
+#include <utility>
+
+namespace vdbmesh {
+
+namespace {
+
+/// Valid everywhere first, then the worst scaled Jacobian.
+bool better(const SmoothReport& a, const SmoothReport& b)
+{
+    return std::make_tuple(-double(a.invertedAfter), -double(a.foldedAfter), a.minScaledJacobianAfter) >
+           std::make_tuple(-double(b.invertedAfter), -double(b.foldedAfter), b.minScaledJacobianAfter);
+}
+
+bool goodEnough(const SmoothReport& r, const SmoothOptions& options)
+{
+    return r.invertedAfter == 0 && r.foldedAfter == 0 && r.minScaledJacobianAfter >= options.targetScaledJacobian;
+}
+
+double totalSeconds(const StageTimes& times)
+{
+    double sum = 0;
+    for (const auto& stage : times.stages) sum += stage.second;
+    return sum;
+}
+
+} // namespace
+
+void smoothHexMeshWithLayer(HexMesh& mesh, const SurfaceProjector& project, BufferChoice choice,
+                            const SmoothOptions& options, LayeredSmoothReport* report)
+{
+    LayeredSmoothReport local;
+    LayeredSmoothReport& r = report ? *report : local;
+    r = LayeredSmoothReport{};
+    if (choice == BufferChoice::Off) {
+        smoothHexMesh(mesh, project, options, &r.smooth);
+        return;
+    }
+    StageTimes times;
+    StageClock clock(&times);
+    HexMesh layered = insertBufferLayer(mesh, BufferLayerOptions{}, &r.layer);
+    clock.mark("buffer layer");
+    smoothHexMesh(layered, project, options, &r.smooth);
+    r.layered = true;
+    if (choice == BufferChoice::Auto && !goodEnough(r.smooth, options)) {
+        SmoothReport plain;
+        smoothHexMesh(mesh, project, options, &plain); // the input as it came, without the layer
+        r.comparedBoth = true;
+        if (better(plain, r.smooth)) {
+            std::swap(plain, r.smooth);
+            r.layered = false;
+        }
+        r.otherMinScaledJacobian = plain.minScaledJacobianAfter;
+        r.otherInverted = plain.invertedAfter;
+        r.otherFolded = plain.foldedAfter;
+        times.add(r.layered ? "smoothing without the layer (not kept)" : "smoothing with the layer (not kept)",
+                  totalSeconds(plain.times));
+    }
+    for (const auto& stage : r.smooth.times.stages) times.add(stage.first, stage.second);
+    r.smooth.times = std::move(times);
+    if (r.layered) mesh = std::move(layered);
+}
+
+} // namespace vdbmesh
