@@ -197,6 +197,42 @@ TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
     EXPECT_TRUE(h.conforming) << h.problem;
 }
 
+// The quality table's adaptive scan (level 2, refined where the feature error exceeds 0.3
+// voxel). With the buffer layer, 11 layer hexes under boundary quads bent by more than 90 degrees
+// fold between Verdict's points and no repair fixes them; buffer=auto smooths it without the
+// layer too and keeps that mesh: valid everywhere (by the whole-element bound), at the scan
+// target 0.3 (0.312 measured).
+TEST(SmoothScan, AdaptiveMriValidEverywhereWithTheLayerChosen)
+{
+    const Volume volume = brainScan();
+    ContourOptions co;
+    co.level = 2;
+    const HexMesh contoured = contourHexes(volume, co);
+    const SurfaceProjector project = isosurfaceProjector(volume, co);
+    RefineCriteria criteria;
+    criteria.kind = RefineCriteria::Kind::Feature;
+    criteria.eps = 0.3;
+    HexMesh mesh = adaptHexes(contoured, criteria, volume, kBrainIso, project);
+    const size_t refined = mesh.hexes.size();
+    LayeredSmoothReport r;
+    smoothHexMeshWithLayer(mesh, project, BufferChoice::Auto, SmoothOptions{}, &r);
+    const QualityReport after = measureQuality(mesh, Convention::Verdict);
+    std::cout << test::qualityRow("adaptive MRI, buffer=auto", after) << "\n";
+    std::printf("with the layer: worst %.4f, %zu folded; without: worst %.4f, %zu folded; kept %s\n",
+                r.layered ? r.smooth.minScaledJacobianAfter : r.otherMinScaledJacobian,
+                r.layered ? r.smooth.foldedAfter : r.otherFolded,
+                r.layered ? r.otherMinScaledJacobian : r.smooth.minScaledJacobianAfter,
+                r.layered ? r.otherFolded : r.smooth.foldedAfter, r.layered ? "with" : "without");
+    EXPECT_TRUE(r.comparedBoth);
+    EXPECT_EQ(after.inverted, 0u);
+    EXPECT_EQ(after.foldedInside + after.undecidedInside, 0u);
+    EXPECT_GE(after.metrics[int(Metric::ScaledJacobian)].worst, 0.3);
+    EXPECT_EQ(mesh.hexes.size(), r.layered ? refined + mesh.boundary.size() : refined);
+    const test::HexCheck h = test::checkHexes(mesh);
+    EXPECT_TRUE(h.conforming) << h.problem;
+    EXPECT_TRUE(h.boundaryMatches) << h.problem;
+}
+
 // The scan's quad surface at level 0: thin sheets and ridges one voxel across fold the
 // isosurface within a quad, so a quad with its corners on the surface is bent across its
 // diagonal (folds of 100-170 degrees; worst scaled Jacobian 0.0025 when every vertex stayed on
