@@ -41,6 +41,25 @@ double shortestHexEdge(const HexMesh& m)
     return shortest;
 }
 
+/// The scan at level 2 with its projector; refined() contours it and refines by the criteria
+/// (the contoured hex count into @a contouredHexes).
+struct LevelTwoScan {
+    Volume volume = brainScan();
+    ContourOptions options = [] {
+        ContourOptions co;
+        co.level = 2;
+        return co;
+    }();
+    SurfaceProjector project = isosurfaceProjector(volume, options);
+
+    HexMesh refined(const RefineCriteria& criteria, size_t* contouredHexes = nullptr) const
+    {
+        const HexMesh contoured = contourHexes(volume, options);
+        if (contouredHexes) *contouredHexes = contoured.hexes.size();
+        return adaptHexes(contoured, criteria, volume, kBrainIso, project);
+    }
+};
+
 } // namespace
 
 TEST(SmoothScan, MriSubBoxUntangledAndImproved)
@@ -160,16 +179,15 @@ TEST(SmoothScan, MriFoldUntangledByTheJacobianStage)
 // grown by its local size when smoothing began.
 TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
 {
-    const Volume volume = brainScan();
-    ContourOptions co;
-    co.level = 2;
-    const HexMesh contoured = contourHexes(volume, co);
-    const SurfaceProjector project = isosurfaceProjector(volume, co);
+    const LevelTwoScan scan;
+    const Volume& volume = scan.volume;
+    const SurfaceProjector& project = scan.project;
     RefineCriteria criteria;
     criteria.kind = RefineCriteria::Kind::Roi;
     addRegionOfInterest(criteria, "sphere:64,64,42,25");
-    const HexMesh refined = adaptHexes(contoured, criteria, volume, kBrainIso, project);
-    ASSERT_GT(refined.hexes.size(), 2 * contoured.hexes.size());
+    size_t contoured = 0;
+    const HexMesh refined = scan.refined(criteria, &contoured);
+    ASSERT_GT(refined.hexes.size(), 2 * contoured);
     HexMesh mesh = insertBufferLayer(refined);
     SmoothReport r;
     smoothHexMesh(mesh, project, SmoothOptions{}, &r);
@@ -204,18 +222,14 @@ TEST(SmoothScan, AdaptiveMriVerticesStayInTheScan)
 // target 0.3 (0.312 measured).
 TEST(SmoothScan, AdaptiveMriValidEverywhereWithTheLayerChosen)
 {
-    const Volume volume = brainScan();
-    ContourOptions co;
-    co.level = 2;
-    const HexMesh contoured = contourHexes(volume, co);
-    const SurfaceProjector project = isosurfaceProjector(volume, co);
+    const LevelTwoScan scan;
     RefineCriteria criteria;
     criteria.kind = RefineCriteria::Kind::Feature;
     criteria.eps = 0.3;
-    HexMesh mesh = adaptHexes(contoured, criteria, volume, kBrainIso, project);
+    HexMesh mesh = scan.refined(criteria);
     const size_t refined = mesh.hexes.size();
     LayeredSmoothReport r;
-    smoothHexMeshWithLayer(mesh, project, BufferChoice::Auto, SmoothOptions{}, &r);
+    smoothHexMeshWithLayer(mesh, scan.project, BufferChoice::Auto, SmoothOptions{}, &r);
     const QualityReport after = measureQuality(mesh, Convention::Verdict);
     std::cout << test::qualityRow("adaptive MRI, buffer=auto", after) << "\n";
     std::printf("with the layer: worst %.4f, %zu folded; without: worst %.4f, %zu folded; kept %s\n",
