@@ -42,18 +42,22 @@ void smoothHexMeshWithLayer(HexMesh& mesh, const SurfaceProjector& project, Buff
         smoothHexMesh(mesh, project, options, &r.smooth);
         return;
     }
+    // Auto may need the input again; On replaces it at once.
+    HexMesh input;
+    if (choice == BufferChoice::Auto) input = mesh;
     StageTimes times;
     StageClock clock(&times);
-    HexMesh layered = insertBufferLayer(mesh, BufferLayerOptions{}, &r.layer);
+    mesh = insertBufferLayer(mesh, BufferLayerOptions{}, &r.layer);
     clock.mark("buffer layer");
-    smoothHexMesh(layered, project, options, &r.smooth);
+    smoothHexMesh(mesh, project, options, &r.smooth);
     r.layered = true;
     if (choice == BufferChoice::Auto && !goodEnough(r.smooth, options)) {
         SmoothReport plain;
-        smoothHexMesh(mesh, project, options, &plain); // the input as it came, without the layer
+        smoothHexMesh(input, project, options, &plain); // the input as it came, without the layer
         r.comparedBoth = true;
         if (better(plain, r.smooth)) {
             std::swap(plain, r.smooth);
+            mesh = std::move(input);
             r.layered = false;
         }
         r.otherMinScaledJacobian = plain.minScaledJacobianAfter;
@@ -64,7 +68,6 @@ void smoothHexMeshWithLayer(HexMesh& mesh, const SurfaceProjector& project, Buff
     }
     for (const auto& stage : r.smooth.times.stages) times.add(stage.first, stage.second);
     r.smooth.times = std::move(times);
-    if (r.layered) mesh = std::move(layered);
 }
 
 } // namespace vdbmesh
