@@ -509,7 +509,6 @@ void Tool::doSmooth(const ParsedAction& a)
                                                                   : BufferChoice::Auto;
         LayeredSmoothReport layered;
         smoothHexMeshWithLayer(*item.hex, project, choice, o, &layered);
-        report = std::move(layered.smooth);
         if (layered.layered) {
             item.buffered = true;
             mNotes.push_back("buffer layer: " + std::to_string(layered.layer.newHexes) + " hexes, " +
@@ -517,22 +516,16 @@ void Tool::doSmooth(const ParsedAction& a)
             for (const std::string& note : layered.layer.notes) mNotes.push_back(note);
         }
         if (layered.comparedBoth) {
-            // The two meshes' figures, the one with the layer first.
-            struct Figures {
-                double worst;
-                size_t inverted, folded;
-            };
-            const Figures kept{report.minScaledJacobianAfter, report.invertedAfter, report.foldedAfter};
-            const Figures other{layered.otherMinScaledJacobian, layered.otherInverted, layered.otherFolded};
-            const Figures& with = layered.layered ? kept : other;
-            const Figures& without = layered.layered ? other : kept;
+            const SmoothReport& with = layered.withLayer();
+            const SmoothReport& without = layered.withoutLayer();
             std::ostringstream os;
-            os << "buffer=auto: with the layer, worst scaled Jacobian " << with.worst << ", " << with.inverted
-               << " inverted, " << with.folded << " folded inside; without it, " << without.worst << ", "
-               << without.inverted << ", " << without.folded << "; kept the mesh "
-               << (layered.layered ? "with" : "without") << " the layer";
+            os << "buffer=auto: with the layer, worst scaled Jacobian " << with.minScaledJacobianAfter << ", "
+               << with.invertedAfter << " inverted, " << with.foldedAfter << " folded inside; without it, "
+               << without.minScaledJacobianAfter << ", " << without.invertedAfter << ", " << without.foldedAfter
+               << "; kept the mesh " << (layered.layered ? "with" : "without") << " the layer";
             mNotes.push_back(os.str());
         }
+        report = std::move(layered.smooth);
     } else {
         smoothQuadMesh(*item.quad, project, o, &report);
     }

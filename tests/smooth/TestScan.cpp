@@ -233,10 +233,9 @@ TEST(SmoothScan, AdaptiveMriValidEverywhereWithTheLayerChosen)
     const QualityReport after = measureQuality(mesh, Convention::Verdict);
     std::cout << test::qualityRow("adaptive MRI, buffer=auto", after) << "\n";
     std::printf("with the layer: worst %.4f, %zu folded; without: worst %.4f, %zu folded; kept %s\n",
-                r.layered ? r.smooth.minScaledJacobianAfter : r.otherMinScaledJacobian,
-                r.layered ? r.smooth.foldedAfter : r.otherFolded,
-                r.layered ? r.otherMinScaledJacobian : r.smooth.minScaledJacobianAfter,
-                r.layered ? r.otherFolded : r.smooth.foldedAfter, r.layered ? "with" : "without");
+                r.withLayer().minScaledJacobianAfter, r.withLayer().foldedAfter,
+                r.withoutLayer().minScaledJacobianAfter, r.withoutLayer().foldedAfter,
+                r.layered ? "with" : "without");
     EXPECT_TRUE(r.comparedBoth);
     EXPECT_EQ(after.inverted, 0u);
     EXPECT_EQ(after.foldedInside + after.undecidedInside, 0u);

@@ -235,9 +235,11 @@ struct LayeredSmoothReport {
     bool comparedBoth = false; ///< Auto smoothed without the layer too
     BufferLayerReport layer;   ///< of the layer inserted (if any)
     SmoothReport smooth;       ///< of the kept mesh
-    /// Auto, both smoothed: the other mesh's worst scaled Jacobian, inverted and folded hexes.
-    double otherMinScaledJacobian = 0;
-    size_t otherInverted = 0, otherFolded = 0;
+    SmoothReport other;        ///< Auto, both smoothed: of the mesh not kept
+
+    /// Auto, both smoothed: the reports of the mesh with and without the layer.
+    const SmoothReport& withLayer() const { return layered ? smooth : other; }
+    const SmoothReport& withoutLayer() const { return layered ? other : smooth; }
 };
 
 /// A buffer layer (insertBufferLayer, by @a choice) and smoothHexMesh, in place. The report's

@@ -23,13 +23,6 @@ bool goodEnough(const SmoothReport& r, const SmoothOptions& options)
     return r.invertedAfter == 0 && r.foldedAfter == 0 && r.minScaledJacobianAfter >= options.targetScaledJacobian;
 }
 
-double totalSeconds(const StageTimes& times)
-{
-    double sum = 0;
-    for (const auto& stage : times.stages) sum += stage.second;
-    return sum;
-}
-
 } // namespace
 
 void smoothHexMeshWithLayer(HexMesh& mesh, const SurfaceProjector& project, BufferChoice choice,
@@ -52,19 +45,15 @@ void smoothHexMeshWithLayer(HexMesh& mesh, const SurfaceProjector& project, Buff
     smoothHexMesh(mesh, project, options, &r.smooth);
     r.layered = true;
     if (choice == BufferChoice::Auto && !goodEnough(r.smooth, options)) {
-        SmoothReport plain;
-        smoothHexMesh(input, project, options, &plain); // the input as it came, without the layer
+        smoothHexMesh(input, project, options, &r.other); // the input as it came, without the layer
         r.comparedBoth = true;
-        if (better(plain, r.smooth)) {
-            std::swap(plain, r.smooth);
+        if (better(r.other, r.smooth)) {
+            std::swap(r.other, r.smooth);
             mesh = std::move(input);
             r.layered = false;
         }
-        r.otherMinScaledJacobian = plain.minScaledJacobianAfter;
-        r.otherInverted = plain.invertedAfter;
-        r.otherFolded = plain.foldedAfter;
         times.add(r.layered ? "smoothing without the layer (not kept)" : "smoothing with the layer (not kept)",
-                  totalSeconds(plain.times));
+                  r.other.times.total());
     }
     for (const auto& stage : r.smooth.times.stages) times.add(stage.first, stage.second);
     r.smooth.times = std::move(times);
