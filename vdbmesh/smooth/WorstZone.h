@@ -51,13 +51,6 @@ struct ZoneReport {
     double worstBefore = 0, worstAfter = 0;
 };
 
-/// Lifts the elements under ZoneOptions::below together (see the file comment): the movable
-/// vertices (PatchMesh::movable) of those elements and ZoneOptions::rings rings beyond descend
-/// the worst-first energy jointly; from its best iterate (Patch::descend with a ceiling) the
-/// move stays only if the zone's worst scaled Jacobian rises, nothing inverts and
-/// no condition number passes the ceiling: @a conditionTarget or, if higher, the mesh's worst
-/// at the start. So the mesh's worst never drops. The elements are scored in parallel and
-/// summed in order: the result does not depend on the thread count.
 /// The zone's hood split into blocks that can descend at once: a cube grid of @a edge, moved
 /// by @a shift, assigns each vertex the cube of its point. A movable hood vertex joins its cube's
 /// block only if every vertex of every element around it lies in that cube, so no element holds
@@ -98,7 +91,7 @@ std::vector<std::vector<Index>> zoneBlocks(const PatchMesh<Model, LocalSize>& me
 /// Lifts the elements under ZoneOptions::below together (see the file comment): the movable
 /// vertices (PatchMesh::movable) of those elements and ZoneOptions::rings rings beyond descend
 /// the worst-first energy, block by block (zoneBlocks, cubes of ZoneOptions::blockEdges mean
-/// edges, shifted by half a cube every other round), the blocks at once. From its best iterate
+/// edges, the grid shifted by half a cube each round), the blocks at once. From its best iterate
 /// (Patch::descend with a ceiling) a block's move stays only if its worst scaled Jacobian rises,
 /// nothing inverts and no condition number passes the ceiling: @a conditionTarget or, if
 /// higher, the mesh's worst at the start. So the mesh's worst never drops. Each block's sums
@@ -117,7 +110,7 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
     conditionTarget = std::max(conditionTarget, *std::max_element(condition.begin(), condition.end()));
     report.worstBefore = report.worstAfter = *std::min_element(scaled.begin(), scaled.end());
     sharpness *= options.sharper;
-    std::vector<char> seen(mesh.points.size(), 0), inHood(mesh.points.size(), 0);
+    std::vector<char> seen(mesh.points.size(), 0), waiting(mesh.points.size(), 0);
     for (int round = 0; round < options.rounds; ++round, sharpness *= options.roundSharper) {
         std::vector<Index> hood;
         for (size_t e = 0; e < elements.size(); ++e)
@@ -129,10 +122,7 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
                     }
         size_t frontier = 0;
         for (int ring = 0; ring < options.rings; ++ring) mesh.grow(hood, frontier, seen);
-        for (Index v : hood) {
-            seen[v] = 0;
-            inHood[v] = 1;
-        }
+        for (Index v : hood) seen[v] = 0;
         double edge = 0;
         size_t edges = 0;
         for (Index v : hood)
@@ -142,6 +132,10 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
         edge = options.blockEdges * edge / double(edges);
         const auto blocks = zoneBlocks(mesh, hood, edge, (round % 2 ? 0.75 : 0.25) * edge);
         if (blocks.empty()) break;
+        // The movable hood vertices no block took: they wait for the next round's grid.
+        for (Index v : hood) waiting[v] = mesh.movable(v);
+        for (const auto& block : blocks)
+            for (Index v : block) waiting[v] = 0;
         std::vector<char> kept(blocks.size(), 0);
         std::vector<size_t> moved(blocks.size(), 0);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, blocks.size(), 1), [&](const tbb::blocked_range<size_t>& r) {
@@ -173,13 +167,9 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
         const double gained = worst - report.worstAfter;
         report.worstAfter = worst;
         // A worst element held by a block border waits for the shifted grid of the next round.
-        for (const auto& block : blocks)
-            for (Index v : block) seen[v] = 1;
         bool held = false;
-        for (Index v : elements[worstAt]) held = held || (mesh.movable(v) && !seen[v] && inHood[v]);
-        for (const auto& block : blocks)
-            for (Index v : block) seen[v] = 0;
-        for (Index v : hood) inHood[v] = 0;
+        for (Index v : elements[worstAt]) held = held || waiting[v];
+        for (Index v : hood) waiting[v] = 0;
         if (gained < options.minGain && !held) break;
     }
     return report;
