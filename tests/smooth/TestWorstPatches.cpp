@@ -104,15 +104,9 @@ TEST(WorstPatches, ZoneBlocksAreIndependent)
 
     const Smoothing without = smoothWith(layered, project, 0, 0, 2);
     const Smoothing two = smoothWith(layered, project, SmoothOptions{}.zoneRounds, 0, 2, 12.0);
-    size_t blocks = 0;
-    for (const std::string& note : two.report.notes) {
-        const size_t at = note.find(" blocks in ");
-        if (at == std::string::npos) continue;
-        const size_t start = note.rfind(", ", at);
-        blocks = std::stoul(note.substr(start + 2, at - start - 2));
-        std::printf("  %s\n", note.c_str());
-    }
-    EXPECT_GT(blocks, 20u) << "the zone must run in many blocks";
+    for (const std::string& note : two.report.notes)
+        if (note.find(" blocks in ") != std::string::npos) std::printf("  %s\n", note.c_str());
+    EXPECT_GT(two.report.zoneBlocks, 20u) << "the zone must run in many blocks";
     const double worstWithout = without.quality.metrics[int(Metric::ScaledJacobian)].worst;
     const double worst = two.quality.metrics[int(Metric::ScaledJacobian)].worst;
     EXPECT_EQ(two.quality.inverted, 0u);

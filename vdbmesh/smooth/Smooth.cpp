@@ -120,6 +120,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
                 const ZoneReport zoned = improveWorstZone(patchMesh, options.targetCondition, zoneOptions,
                                                           options.sharpness);
                 zoneClock.mark("worst zone");
+                r.zoneBlocks = zoned.blocks;
                 if (zoned.worstAfter > zoned.worstBefore)
                     r.notes.push_back("optimization: the " + std::to_string(zoned.vertices) +
                                       " vertices of elements under scaled Jacobian " +

@@ -202,6 +202,7 @@ struct SmoothReport {
     int passes = 0;            ///< optimization passes run
     size_t moves = 0;          ///< vertex moves longer than activeMove (all passes)
     size_t tethered = 0;       ///< boundary vertices let off their surface (surfaceTether)
+    size_t zoneBlocks = 0;     ///< blocks the worst zone moved, over all its rounds (hexes)
     std::vector<std::string> notes;
     StageTimes times;          ///< seconds per phase (measuring, untangling, shaping, ...)
 };
