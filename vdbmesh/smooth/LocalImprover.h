@@ -1038,31 +1038,31 @@ private:
         mCeilingCondition = worst.second;
     }
 
-    /// Where the descent stalls at a poor corner, a derivative-free try: the 26 directions of a
-    /// cube's neighbours (constrained to the vertex's freedom) at steps from 0.3 down to 0.01 of
-    /// the local size; the candidate that raises the smallest incident scaled Jacobian most
-    /// (by at least kPatternGain) is kept. The worst corner's quality is not smooth where two
-    /// corners tie or an edge has collapsed (a buffer twin on its original, whose corners
-    /// depend on the direction to it only), and there a gradient points nowhere useful.
+    /// Where the descent stalls at a poor corner, a derivative-free try: the directions of
+    /// patternDirections at steps from 0.3 down to 0.01 of the local size; the candidate that
+    /// raises the smallest incident scaled Jacobian most (by at least kPatternGain) is kept.
+    /// The worst corner's quality is not smooth where two corners tie or an edge has collapsed
+    /// (a buffer twin on its original, whose corners depend on the direction to it only), and
+    /// there a gradient points nowhere useful.
     bool patternSearch(Neighbourhood& hood, Index v, double h, const ScoreParams& params, Vec3& x,
                        LocalEval& state)
     {
         Vec3 best = x;
         LocalEval bestEval = state;
         const double ceiling = std::max(state.maxCondition, mOptions.targetCondition);
+        std::array<Vec3, 26> directions;
+        std::array<double, 26> lengths;
+        const int count = patternDirections(v, directions, lengths);
         for (double step : kPatternSteps) {
-            forEachPatternDirection([&](Vec3 d) {
-                if (!constrainDirection(v, d)) return;
-                const double len = d.length();
-                if (!(len > 1e-12)) return;
-                const Vec3 y = constrain(v, x + d * (step * h / len));
+            for (int i = 0; i < count; ++i) {
+                const Vec3 y = constrain(v, x + directions[i] * (step * h / lengths[i]));
                 const LocalEval s = evalAt(hood, v, y, params);
-                if (s.inverted > state.inverted || s.maxCondition > ceiling) return;
+                if (s.inverted > state.inverted || s.maxCondition > ceiling) continue;
                 if (s.minScaled > bestEval.minScaled && reachable(hood, y)) {
                     best = y;
                     bestEval = s;
                 }
-            });
+            }
             // The largest step that gains wins: smaller ones only refine it.
             if (bestEval.minScaled >= state.minScaled + kPatternGain) break;
         }
@@ -1072,13 +1072,48 @@ private:
         return true;
     }
 
-    /// The 26 directions to a cube's neighbours, unnormalized.
-    template <typename F> static void forEachPatternDirection(F&& f)
+    /// The pattern search's directions (of @a lengths) within vertex @a v's freedom: for a free
+    /// vertex the 26 toward a cube's neighbours; on a surface kPatternTangents of its tangent
+    /// plane, evenly apart; on a feature edge the 2 along it. The 26 directions flattened into
+    /// the tangent plane or onto the edge gave about these, three and thirteen times over: on
+    /// the level-1 MRI, 3.8 million of the smoothing's 10 million surface projections were such
+    /// near-repeats (its smoothing 7.9 -> 6.6 s, the worst scaled Jacobian the same, 0.4168).
+    /// Returns how many; none where the vertex cannot move (no normal, a collapsed edge).
+    int patternDirections(Index v, std::array<Vec3, 26>& out, std::array<double, 26>& lengths) const
     {
-        for (int i = -1; i <= 1; ++i)
-            for (int j = -1; j <= 1; ++j)
-                for (int k = -1; k <= 1; ++k)
-                    if (i || j || k) f(Vec3{double(i), double(j), double(k)});
+        int count = 0;
+        lengths.fill(1.0);
+        if (mKind[v] == Kind::Surface) {
+            Vec3 n;
+            if (!mModel.surfaceNormal(v, mPoints, n) || !(n.length() > 0)) return 0;
+            n.normalize();
+            // The tangent basis from the axis least along the normal.
+            const Vec3 absN(std::abs(n.x()), std::abs(n.y()), std::abs(n.z()));
+            const Vec3 axis = absN.x() <= absN.y() && absN.x() <= absN.z() ? Vec3(1, 0, 0)
+                              : absN.y() <= absN.z()                      ? Vec3(0, 1, 0)
+                                                                          : Vec3(0, 0, 1);
+            const Vec3 u = n.cross(axis).unitSafe(), w = n.cross(u);
+            for (int k = 0; k < kPatternTangents; ++k) {
+                const double angle = 2.0 * M_PI * k / kPatternTangents;
+                out[count++] = u * std::cos(angle) + w * std::sin(angle);
+            }
+        } else if (mKind[v] == Kind::Edge) {
+            const Index* f = mFeature.begin(v);
+            const Vec3 line = mPoints[f[0]] - mPoints[f[1]];
+            const double len = line.length();
+            if (!(len > 0)) return 0;
+            out[count++] = line / len;
+            out[count++] = -line / len;
+        } else {
+            for (int i = -1; i <= 1; ++i)
+                for (int j = -1; j <= 1; ++j)
+                    for (int k = -1; k <= 1; ++k)
+                        if (i || j || k) {
+                            lengths[count] = Vec3(i, j, k).length();
+                            out[count++] = Vec3(i, j, k);
+                        }
+        }
+        return count;
     }
 
     /// Up to innerSteps (untangling: untangleSteps) line-searched descent steps of vertex @a v
@@ -1224,6 +1259,8 @@ private:
     /// smallest rise of the worst incident scaled Jacobian that counts.
     static constexpr double kPatternSteps[] = {0.3, 0.1, 0.03, 0.01};
     static constexpr double kPatternGain = 1e-3;
+    /// Pattern directions in a surface vertex's tangent plane (patternDirections).
+    static constexpr int kPatternTangents = 8;
     /// Tether rounds at most, and the rise of the mesh's worst scaled Jacobian that earns another.
     static constexpr int kTetherRounds = 3;
     static constexpr double kTetherGain = 1e-3;
