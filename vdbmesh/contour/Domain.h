@@ -141,7 +141,70 @@ public:
         return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
     }
 
+    /// sample() at @a index - 0.5 and + 0.5 along each axis a, into @a lo[a] and @a hi[a],
+    /// with the same bits: the six trilinear interpolations share their z and y steps where
+    /// they read the same samples with the same weights (34 steps instead of 42, one gather).
+    void halfSteps(const Vec3& index, float lo[3], float hi[3]) const
+    {
+        const openvdb::Vec3i base = floorOf(index);
+        const openvdb::Vec3R frac = index - base;
+        const int ox = base.x() - mStart.x(), oy = base.y() - mStart.y(), oz = base.z() - mStart.z();
+        // The shifted points' own cells and weights along their axis, as sample() finds them.
+        double weight[3][2];
+        bool inside = ox >= 0 && oy >= 0 && oz >= 0 && ox <= 1 && oy <= 1 && oz <= 1;
+        for (int a = 0; a < 3 && inside; ++a)
+            for (int side = 0; side < 2; ++side) {
+                const double p = index[a] + (side ? 0.5 : -0.5);
+                const int cell = floorToInt(p);
+                weight[a][side] = p - cell;
+                inside = cell - mStart[a] == side;
+            }
+        if (!inside) {
+            for (int a = 0; a < 3; ++a) {
+                Vec3 l = index, h = index;
+                l[a] -= 0.5;
+                h[a] += 0.5;
+                lo[a] = sample(l);
+                hi[a] = sample(h);
+            }
+            return;
+        }
+        // z steps at the centre's z weight, for every x and y column of the stencil.
+        float z[3][3];
+        for (int x = 0; x < 3; ++x)
+            for (int y = 0; y < 3; ++y) z[x][y] = lerp(mValues[x][y][oz], mValues[x][y][oz + 1], frac.z());
+        // Shifted along x: x columns 0, 1 (lo) and 1, 2 (hi).
+        float yx[3];
+        for (int x = 0; x < 3; ++x) yx[x] = lerp(z[x][oy], z[x][oy + 1], frac.y());
+        lo[0] = lerp(yx[0], yx[1], weight[0][0]);
+        hi[0] = lerp(yx[1], yx[2], weight[0][1]);
+        // Shifted along y: y rows 0, 1 (lo) and 1, 2 (hi).
+        for (int side = 0; side < 2; ++side) {
+            const float a = lerp(z[ox][side], z[ox][side + 1], weight[1][side]);
+            const float b = lerp(z[ox + 1][side], z[ox + 1][side + 1], weight[1][side]);
+            (side ? hi : lo)[1] = lerp(a, b, frac.x());
+        }
+        // Shifted along z: z layers 0, 1 (lo) and 1, 2 (hi), at their own z weights.
+        for (int side = 0; side < 2; ++side) {
+            float column[2][2];
+            for (int x = 0; x < 2; ++x)
+                for (int y = 0; y < 2; ++y)
+                    column[x][y] = lerp(mValues[ox + x][oy + y][side], mValues[ox + x][oy + y][side + 1],
+                                        weight[2][side]);
+            const float a = lerp(column[0][0], column[0][1], frac.y());
+            const float b = lerp(column[1][0], column[1][1], frac.y());
+            (side ? hi : lo)[2] = lerp(a, b, frac.x());
+        }
+    }
+
 private:
+    /// One step of BoxSampler::trilinearInterpolation, with its bits.
+    static float lerp(float a, float b, double weight)
+    {
+        const double step = (b - a) * weight;
+        return float(a + float(step));
+    }
+
     openvdb::Coord mStart;
     float mValues[3][3][3];
     const Accessor* mAcc = nullptr;
@@ -209,13 +272,10 @@ public:
         }
         // Central differences of the trilinear interpolant, half a voxel each way.
         mStencil.read(mAccessor, fineIndex);
+        float lo[3], hi[3];
+        mStencil.halfSteps(fineIndex, lo, hi);
         Vec3 g;
-        for (int a = 0; a < 3; ++a) {
-            Vec3 lo = fineIndex, hi = fineIndex;
-            lo[a] -= 0.5;
-            hi[a] += 0.5;
-            g[a] = mStencil.sample(hi) - mStencil.sample(lo);
-        }
+        for (int a = 0; a < 3; ++a) g[a] = hi[a] - lo[a];
         return (mDomain.inverseTranspose * g) * t.sign;
     }
 
