@@ -930,13 +930,22 @@ private:
             if (!mModel.surfaceNormal(v, mPoints, n)) return false;
             d -= n * d.dot(n);
         } else if (mKind[v] == Kind::Edge) {
-            const Index* f = mFeature.begin(v);
-            Vec3 line = mPoints[f[0]] - mPoints[f[1]];
-            const double len = line.length();
-            if (!(len > 0)) return false;
-            line /= len;
+            Vec3 line;
+            if (!edgeLine(v, line)) return false;
             d = line * d.dot(line);
         }
+        return true;
+    }
+
+    /// The unit direction of edge vertex @a v's feature line (through its two neighbouring
+    /// feature vertices); false where they coincide.
+    bool edgeLine(Index v, Vec3& line) const
+    {
+        const Index* f = mFeature.begin(v);
+        line = mPoints[f[0]] - mPoints[f[1]];
+        const double len = line.length();
+        if (!(len > 0)) return false;
+        line /= len;
         return true;
     }
 
@@ -1098,12 +1107,10 @@ private:
                 out[count++] = u * std::cos(angle) + w * std::sin(angle);
             }
         } else if (mKind[v] == Kind::Edge) {
-            const Index* f = mFeature.begin(v);
-            const Vec3 line = mPoints[f[0]] - mPoints[f[1]];
-            const double len = line.length();
-            if (!(len > 0)) return 0;
-            out[count++] = line / len;
-            out[count++] = -line / len;
+            Vec3 line;
+            if (!edgeLine(v, line)) return 0;
+            out[count++] = line;
+            out[count++] = -line;
         } else {
             for (int i = -1; i <= 1; ++i)
                 for (int j = -1; j <= 1; ++j)
