@@ -1,11 +1,14 @@
-// Runs one contouring stage repeatedly on an OpenVDB level-set sphere, for a profiler
-// (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the per-stage times of the last run.
-// Usage: profile_contour quad|hex [level=0|auto] [radius=200] [repeats=3] [threads=all] [first=ours]
+// Runs one contouring stage repeatedly on an OpenVDB level-set sphere or a triangle mesh made a
+// level set, for a profiler (perf record -e cpu-clock, valgrind --tool=callgrind). Prints the
+// per-stage times of the last run.
+// Usage: profile_contour quad|hex [level=0|auto] [radius=200 | MESH@DIM] [repeats=3] [threads=all] [first=ours]
+// (MESH@DIM as in bench_contour: DIM voxels along the mesh's longest side.)
 // The two methods alternate which runs first; "first" (ours or volumeToMesh) says who starts.
 // With repeats=1 each in fresh processes, first=ours and first=volumeToMesh compare both cold;
 // first=only runs ours alone (for a profile of our stages only).
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/HeapTuning.h"
+#include "vdbmesh/inputs/ReadVolume.h"
 
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -33,7 +36,9 @@ int main(int argc, char** argv)
     const std::string level = argc > 2 ? argv[2] : "0";
     options.autoLevel = level == "auto";
     options.level = options.autoLevel ? 0 : std::atoi(level.c_str());
-    const double radius = argc > 3 ? std::atof(argv[3]) : 200.0;
+    const std::string input = argc > 3 ? argv[3] : "200";
+    const size_t at = input.find('@');
+    const double radius = at == std::string::npos ? std::atof(input.c_str()) : 0.0;
     const int repeats = argc > 4 ? std::atoi(argv[4]) : 3;
     const int threads = argc > 5 ? std::atoi(argv[5]) : tbb::info::default_concurrency();
     const std::string first = argc > 6 ? argv[6] : "ours";
@@ -42,8 +47,15 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "usage: profile_contour quad|hex [level|auto] [radius] [repeats] [threads] [ours|volumeToMesh|only]\n");
         return 2;
     }
-    const auto ball = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
-    const Volume volume{ball, 0.0, Inside::Below, "sphere"};
+    Volume volume;
+    if (at == std::string::npos) {
+        volume = Volume{openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f),
+                        0.0, Inside::Below, "sphere"};
+    } else {
+        ReadOptions read;
+        read.dim = std::atoi(input.c_str() + at + 1);
+        volume = readVolume(input.substr(0, at), read);
+    }
     size_t elements = 0;
     ContourReport report;
     double ours = 0, reference = 0; // summed, interleaved: a busy machine slows both alike
@@ -114,8 +126,9 @@ int main(int argc, char** argv)
         reference += referenceNow;
     }
     std::printf("%d thread(s): ", threads);
-    std::printf("%s level %d radius %.0f: %zu elements, %.4f s per run, volumeToMesh %.4f s, ratio %.2f\n",
-                kind.c_str(), options.level, radius, elements, ours / repeats, reference / repeats,
+    std::printf("%s level %d %s: %zu elements, %.4f s per run, volumeToMesh %.4f s, ratio %.2f\n",
+                kind.c_str(), options.level,
+                (at == std::string::npos ? "radius " + input : input).c_str(), elements, ours / repeats, reference / repeats,
                 ours / reference);
     std::printf("  page faults per run %ld (volumeToMesh %ld), kernel seconds per run %.3f (volumeToMesh %.3f)\n",
                 oursKernel.faults / repeats, referenceKernel.faults / repeats, oursKernel.seconds / repeats,

@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <atomic>
@@ -43,6 +44,11 @@ public:
         });
     }
     void set(size_t v) { mFlags[v].store(1, std::memory_order_relaxed); }
+    /// Clears the flags of @a vertices only (the ones set since the last clear).
+    void clear(const std::vector<size_t>& vertices)
+    {
+        for (size_t v : vertices) mFlags[v].store(0, std::memory_order_relaxed);
+    }
     bool operator[](size_t v) const { return mFlags[v].load(std::memory_order_relaxed) != 0; }
 
 private:
@@ -50,26 +56,25 @@ private:
     size_t mSize;
 };
 
-/// Marks (1) every boundary vertex of every invalid element of @a elements; returns how many
-/// elements are invalid.
+/// The boundary vertices of the invalid elements of @a elements, sorted, each once, and set in
+/// @a marks. Invalid elements are few after the first pass (a few hundred of half a million
+/// quads), so the passes work on this list instead of on every vertex.
 template <typename Validity>
-size_t markInvalid(const CellVertices& cells, const Validity& valid, const IndexList& elements, Marks& marks)
+std::vector<size_t> markInvalid(const CellVertices& cells, const Validity& valid, const IndexList& elements,
+                                Marks& marks)
 {
     auto at = [&](Index v) -> const Vec3& { return cells.positions[v]; };
-    return tbb::parallel_reduce(
-        tbb::blocked_range<size_t>(0, elements.size()), size_t(0),
-        [&](const tbb::blocked_range<size_t>& r, size_t bad) {
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                const size_t e = elements[i];
-                if (valid(e, at)) continue;
-                ++bad;
-                valid.vertices(e, [&](Index v) {
-                    if (cells.boundary[v]) marks.set(v);
-                });
-            }
-            return bad;
-        },
-        [](size_t a, size_t b) { return a + b; });
+    const std::vector<size_t> bad =
+        sparseIndicesWhere(elements.size(), [&](size_t i) { return !valid(elements[i], at); });
+    std::vector<size_t> vertices;
+    for (size_t i : bad)
+        valid.vertices(elements[i], [&](Index v) {
+            if (cells.boundary[v]) vertices.push_back(v);
+        });
+    tbb::parallel_sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    for (size_t v : vertices) marks.set(v);
+    return vertices;
 }
 
 /// The elements of @a elements with a vertex in @a marks, in order: after a pass moved the
@@ -78,7 +83,7 @@ template <typename Validity>
 IndexList touching(const IndexList& elements, const Validity& valid, const Marks& marks)
 {
     IndexList out;
-    out.list = indicesWhere(elements.size(), [&](size_t i) {
+    out.list = sparseIndicesWhere(elements.size(), [&](size_t i) {
         bool hit = false;
         valid.vertices(elements[i], [&](Index v) { hit |= marks[v]; });
         return hit;
@@ -128,20 +133,20 @@ size_t keepValid(const Domain& domain, CellVertices& cells, const Validity& vali
     std::vector<char> moved;
     assignLarge(moved, n, char(0));
     IndexList recheck; // after the first pass: the elements the last moves touched
+    std::vector<size_t> marked;
     for (int pass = 0; pass <= internal::kHalvings; ++pass) {
         if (pass > 0) {
             recheck = internal::touching(movable, valid, marks);
-            marks.clear();
+            marks.clear(marked);
         }
-        if (internal::markInvalid(cells, valid, pass == 0 ? movable : recheck, marks) == 0) break;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t v = r.begin(); v != r.end(); ++v) {
-                if (!marks[v]) continue;
-                moved[v] = 1;
-                if (!cells.projection.empty()) cells.projection[v] = CellVertices::kProjectLater;
-                const Vec3 c = cells.center(domain, v);
-                cells.positions[v] = internal::towardCentre(c, cells.positions[v], pass);
-            }
+        marked = internal::markInvalid(cells, valid, pass == 0 ? movable : recheck, marks);
+        if (marked.empty()) break;
+        forEachIndex(marked.size(), [&](size_t k) {
+            const size_t v = marked[k];
+            moved[v] = 1;
+            if (!cells.projection.empty()) cells.projection[v] = CellVertices::kProjectLater;
+            const Vec3 c = cells.center(domain, v);
+            cells.positions[v] = internal::towardCentre(c, cells.positions[v], pass);
         });
     }
     return countWhere(n, [&](size_t v) { return moved[v] != 0; });
@@ -248,6 +253,7 @@ void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity&
     assignLarge(reverted, n, char(0));
     assignLarge(halvings, n, (unsigned char)0);
     IndexList recheck; // after the first pass: the elements the last changes touched
+    std::vector<size_t> marked;
     // Every change is a step toward the centre, so a few passes settle real meshes; the bound
     // only guards against a map under which cell centres would not give valid elements.
     const int kMaxPasses = 1000;
@@ -255,14 +261,18 @@ void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity&
         const bool first = pass == 0;
         if (!first) {
             recheck = touching(movable, valid, marks);
-            marks.clear();
+            marks.clear(marked);
         }
-        if (markInvalid(cells, valid, first ? movable : recheck, marks) == 0) break;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, boundary.size()), [&](const tbb::blocked_range<size_t>& r) {
+        marked = markInvalid(cells, valid, first ? movable : recheck, marks);
+        if (marked.empty()) break;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, marked.size()), [&](const tbb::blocked_range<size_t>& r) {
             DomainSampler sampler(domain);
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                const size_t v = boundary[i];
-                if (!marks[v]) continue;
+            for (size_t k = r.begin(); k != r.end(); ++k) {
+                const size_t v = marked[k];
+                // Its place in @a boundary (the sorted boundary vertices).
+                const size_t i = boundary.all ? v
+                                              : size_t(std::lower_bound(boundary.list.begin(), boundary.list.end(), v) -
+                                                       boundary.list.begin());
                 if (!reverted[v]) {
                     cells.positions[v] = before[i];
                     reverted[v] = 1;

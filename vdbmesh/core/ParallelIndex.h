@@ -100,4 +100,24 @@ std::vector<size_t> indicesWhere(size_t n, const Pred& pred)
     return out;
 }
 
+/// indicesWhere for a few hits among many: @a pred runs once per index (indicesWhere runs it
+/// twice, to count and to write), each chunk keeping its hits apart until they are joined in
+/// chunk order. For an expensive predicate that few indices satisfy (the elements touching the
+/// vertices a validity pass moved: a few thousand of half a million).
+template <typename Pred>
+std::vector<size_t> sparseIndicesWhere(size_t n, const Pred& pred)
+{
+    std::vector<std::vector<size_t>> hits((n + kChunk - 1) / kChunk);
+    forEachChunk(n, [&](size_t begin, size_t end, size_t c) {
+        for (size_t i = begin; i != end; ++i)
+            if (pred(i)) hits[c].push_back(i);
+    });
+    size_t total = 0;
+    for (const auto& h : hits) total += h.size();
+    std::vector<size_t> out;
+    out.reserve(total);
+    for (const auto& h : hits) out.insert(out.end(), h.begin(), h.end());
+    return out;
+}
+
 } // namespace vdbmesh
