@@ -23,6 +23,14 @@ namespace internal {
 /// every element is valid).
 constexpr int kHalvings = 30;
 
+/// Pulls toward the cell centre, each projected onto the surface again, before a boundary
+/// vertex whose elements stay invalid goes onto the centre (revertUntilValid). Projections
+/// from further pulls land where the last one did: on the radius-400 bunny's level-1 hexes,
+/// none of the 53,000 vertices that reached the surface got there after more than 4 pulls,
+/// while pairs of vertices kept each other's hexes invalid, projected and pulled back in
+/// turn, for 60 more passes (each a scan of all boundary hexes) until the 30th pull.
+constexpr int kProjectedPulls = 4;
+
 /// @a p moved halfway toward the cell centre @a c, or onto it once @a halvings reach kHalvings.
 inline Vec3 towardCentre(const Vec3& c, const Vec3& p, int halvings)
 {
@@ -239,9 +247,9 @@ inline Projected projectBoundary(const Domain& domain, CellVertices& cells)
 /// @a boundary) until none is invalid. A vertex already back there and still in an invalid
 /// element moves, with its entry of @a before, halfway toward its cell centre and is
 /// projected again from there (@a onSurface updated), back to the pulled point if that too is
-/// invalid; after kHalvings pulls it goes onto the centre, where every element is valid, so
-/// this ends too. @a reverted (per vertex) marks the vertices at @a before, @a halvings counts
-/// the pulls.
+/// invalid; after kProjectedPulls such pulls it goes onto the centre, where every element is
+/// valid, so this ends too. @a reverted (per vertex) marks the vertices at @a before,
+/// @a halvings counts the pulls.
 template <typename Validity>
 void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity& valid, const IndexList& movable,
                       const IndexList& boundary, Vec3* before, std::vector<char>& reverted,
@@ -280,8 +288,8 @@ void revertUntilValid(const Domain& domain, CellVertices& cells, const Validity&
                 }
                 // Back already: pulled toward the centre, then projected again from there.
                 const Vec3 c = cells.center(domain, v);
-                const bool last = halvings[v] >= kHalvings;
-                before[i] = towardCentre(c, before[i], halvings[v]);
+                const bool last = halvings[v] >= kProjectedPulls;
+                before[i] = last ? c : towardCentre(c, before[i], halvings[v]);
                 halvings[v] = (unsigned char)std::min(int(halvings[v]) + 1, 255);
                 Vec3 x = before[i];
                 bool on = false;
