@@ -141,7 +141,7 @@ std::vector<ActionSpec> makeActions()
          {geoOption(), opt("convention", T::Choice, "corner",
                            "corner: worst corner (METHOD.md); verdict: Verdict's hex rules",
                            {"corner", "verdict"}),
-          opt("hist", T::String, "", "also draw the four histograms (the paper's Fig. 16) into FILE.svg")},
+          opt("hist", T::String, "", "also draw the four histograms (the paper's Fig. 16) into FILE.svg or FILE.png")},
          ""},
         {{"write", "o"}, "Write the mesh to each file (format by extension); a .txt file "
                          "gets the pipeline as a config file",

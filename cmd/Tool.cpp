@@ -15,7 +15,7 @@
 #include "vdbmesh/core/MemoryBudget.h"
 #include "vdbmesh/inputs/ReadVolume.h"
 #include "vdbmesh/inputs/Samples.h"
-#include "vdbmesh/outputs/AtomicFile.h"
+#include "vdbmesh/core/AtomicFile.h"
 #include "vdbmesh/outputs/WriteMesh.h"
 #include "vdbmesh/quality/Quality.h"
 #include "vdbmesh/quality/SurfaceDistance.h"
@@ -549,8 +549,8 @@ void Tool::doQuality(const ParsedAction& a)
 {
     MeshItem& item = meshAt(a);
     const std::string hist = a.isSet("hist") ? a.getString("hist") : std::string();
-    if (!hist.empty() && lowerExtension(hist) != ".svg")
-        throw UsageError("-quality: hist=" + hist + ": histograms are written as .svg pictures");
+    if (!hist.empty() && lowerExtension(hist) != ".svg" && lowerExtension(hist) != ".png")
+        throw UsageError("-quality: hist=" + hist + ": histograms are written as .svg or .png pictures");
     if (mDry) return;
     const Convention c =
         a.getString("convention") == "verdict" ? Convention::Verdict : Convention::WorstCorner;
@@ -569,7 +569,7 @@ void Tool::doQuality(const ParsedAction& a)
     }
     mOut << std::flush;
     if (!hist.empty()) {
-        writeHistogramSvg(hist, report);
+        writeHistogramPicture(hist, report);
         mWritten.push_back(hist);
     }
 }

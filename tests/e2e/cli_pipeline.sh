@@ -36,6 +36,28 @@ sys.exit(0 if ok else 1)
 PY
 fi
 
+# -quality hist=q.png: the histograms as a PNG picture; VTK's PNG reader (a real client) reads
+# it as a 1440 x 960 RGB image whose bar colour covers some of it. Another extension is refused.
+"$VDBMESH" -sphere voxel=0.1 -hex level=0 -quality hist="$T/q.png" >/dev/null || fail "-quality hist=q.png exited $?"
+[ -s "$T/q.png" ] || fail "-quality hist=q.png wrote nothing"
+if /usr/bin/python3 -c "import vtk" 2>/dev/null; then
+    /usr/bin/python3 - "$T/q.png" <<'PY' || fail "VTK does not read the histogram PNG as expected"
+import sys, vtk
+from vtk.util.numpy_support import vtk_to_numpy
+r = vtk.vtkPNGReader(); r.SetFileName(sys.argv[1]); r.Update(); img = r.GetOutput()
+dims = img.GetDimensions()
+pixels = vtk_to_numpy(img.GetPointData().GetScalars())
+bar = ((pixels[:, 0] == 0x3b) & (pixels[:, 1] == 0x6e) & (pixels[:, 2] == 0xa5)).sum()
+print("png", dims, "components", pixels.shape, "bar pixels", bar)
+sys.exit(0 if dims[:2] == (1440, 960) and pixels.shape[1] == 3 and bar > 10000 else 1)
+PY
+fi
+if "$VDBMESH" -sphere voxel=0.1 -hex level=0 -quality hist="$T/q.gif" >"$T/gif.txt" 2>&1; then
+    fail "-quality hist=q.gif should be refused"
+fi
+grep -q "\.svg or \.png" "$T/gif.txt" || fail "hist=q.gif: no clear error: $(cat "$T/gif.txt")"
+[ ! -e "$T/q.gif" ] || fail "hist=q.gif left a file"
+
 # -quality also says how far the boundary is from the isosurface it was meshed from: within
 # 0.05 voxel on average (issue 5's bound), no vertex beyond a voxel. checkDistance FILE WHAT.
 checkDistance() {

@@ -3,7 +3,7 @@
 #include "outputs/TestMeshes.h"
 
 #include "vdbmesh/core/Error.h"
-#include "vdbmesh/outputs/AtomicFile.h"
+#include "vdbmesh/core/AtomicFile.h"
 #include "vdbmesh/outputs/WriteMesh.h"
 
 #include <csignal>

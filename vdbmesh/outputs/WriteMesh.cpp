@@ -3,7 +3,7 @@
 #include "vdbmesh/outputs/WriteMesh.h"
 
 #include "vdbmesh/core/Error.h"
-#include "vdbmesh/outputs/AtomicFile.h"
+#include "vdbmesh/core/AtomicFile.h"
 #include "vdbmesh/outputs/Writers.h"
 
 #include <algorithm>

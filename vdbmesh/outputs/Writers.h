@@ -7,7 +7,7 @@
 #pragma once
 
 #include "vdbmesh/core/Mesh.h"
-#include "vdbmesh/outputs/AtomicFile.h"
+#include "vdbmesh/core/AtomicFile.h"
 
 #include <charconv>
 #include <cstdint>

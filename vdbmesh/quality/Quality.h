@@ -138,4 +138,12 @@ std::string formatQualityTable(const QualityReport& report);
 /// Throws InputError(path, ...) when it cannot be written.
 void writeHistogramSvg(const std::string& path, const QualityReport& report);
 
+/// The same picture as a PNG (8-bit RGB, 1440 x 960 pixels, labels in a bitmap font), written
+/// the same way.
+void writeHistogramPng(const std::string& path, const QualityReport& report);
+
+/// writeHistogramSvg or writeHistogramPng by @a path's extension (.svg, .png, any case); another
+/// extension is an InputError.
+void writeHistogramPicture(const std::string& path, const QualityReport& report);
+
 } // namespace vdbmesh

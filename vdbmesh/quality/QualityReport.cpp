@@ -1,17 +1,17 @@
 /// @file QualityReport.cpp
-/// @brief The quality report as a terminal table and as an SVG histogram picture (Quality.h).
+/// @brief The quality report as a terminal table and as a histogram picture, SVG or PNG (Quality.h).
 
 #include "vdbmesh/quality/Quality.h"
 
+#include "vdbmesh/core/AtomicFile.h"
 #include "vdbmesh/core/Error.h"
-
-#include <unistd.h>
+#include "vdbmesh/quality/PngEncode.h"
+#include "vdbmesh/quality/Raster.h"
 
 #include <algorithm>
-#include <cerrno>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <sstream>
 
 namespace vdbmesh {
@@ -104,73 +104,162 @@ std::string formatQualityTable(const QualityReport& report)
     return out.str();
 }
 
-void writeHistogramSvg(const std::string& path, const QualityReport& report)
+namespace {
+
+/// What the histogram layout draws, in the SVG picture's coordinates; the SVG and the PNG
+/// writers each paint it their way.
+class HistogramCanvas {
+public:
+    virtual ~HistogramCanvas() = default;
+    /// Text with its baseline at @a y, of font size @a size (pixels), placed by @a anchor.
+    virtual void text(int x, int y, const std::string& text, int size, picture::Anchor anchor) = 0;
+    virtual void beginPanel(const MetricStats& stats) = 0;
+    virtual void endPanel() = 0;
+    /// The plot's outline.
+    virtual void frame(int x, int y, int w, int h) = 0;
+    /// One bin's bar, of @a count elements.
+    virtual void bar(size_t count, double x, double y, double w, double h) = 0;
+};
+
+/// The paper's Fig. 16: one panel per metric in a 2x2 grid, each bin's bar scaled to the fullest
+/// bin of its panel, the range below and the fullest count beside it.
+constexpr int kPanelW = 360, kPanelH = 220, kMargin = 40, kTitle = 40;
+constexpr int kPlotW = kPanelW - 2 * kMargin, kPlotH = kPanelH - 2 * kMargin;
+constexpr int kPictureW = 2 * kPanelW, kPictureH = kTitle + 2 * kPanelH;
+
+void drawHistograms(const QualityReport& report, HistogramCanvas& canvas)
 {
-    // Layout: one panel per metric in a 2x2 grid, bars scaled to the fullest bin of the panel.
-    constexpr int kPanelW = 360, kPanelH = 220, kMargin = 40, kTitle = 40;
-    constexpr int kPlotW = kPanelW - 2 * kMargin, kPlotH = kPanelH - 2 * kMargin;
-    const int width = 2 * kPanelW, height = kTitle + 2 * kPanelH;
-
-    std::ostringstream svg;
-    svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-        << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
-        << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\">\n"
-        << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-        << "<text x=\"" << width / 2 << "\" y=\"26\" font-size=\"16\" text-anchor=\"middle\">"
-        << xmlEscape("quality (" + report.elementType + ", " + std::to_string(report.elements) +
-                     " elements, " + conventionLabel(report) + ")")
-        << "</text>\n";
-
+    using picture::Anchor;
+    canvas.text(kPictureW / 2, 26,
+                "quality (" + report.elementType + ", " + std::to_string(report.elements) + " elements, " +
+                    conventionLabel(report) + ")",
+                16, Anchor::Middle);
     for (int k = 0; k < kMetricCount; ++k) {
         const MetricStats& s = report.metrics[k];
         const int ox = (k % 2) * kPanelW + kMargin, oy = kTitle + (k / 2) * kPanelH + kMargin;
         size_t fullest = 0;
         for (size_t count : s.histogram) fullest = std::max(fullest, count);
         const double barW = s.histogram.empty() ? 0.0 : double(kPlotW) / double(s.histogram.size());
-
-        svg << "<g class=\"panel\" data-metric=\"" << metricName(s.metric) << "\">\n"
-            << "<text x=\"" << ox + kPlotW / 2 << "\" y=\"" << oy - 12
-            << "\" font-size=\"13\" text-anchor=\"middle\">" << metricName(s.metric) << "</text>\n"
-            << "<rect x=\"" << ox << "\" y=\"" << oy << "\" width=\"" << kPlotW << "\" height=\"" << kPlotH
-            << "\" fill=\"none\" stroke=\"#888\"/>\n";
+        canvas.beginPanel(s);
+        canvas.text(ox + kPlotW / 2, oy - 12, metricName(s.metric), 13, Anchor::Middle);
+        canvas.frame(ox, oy, kPlotW, kPlotH);
         for (size_t b = 0; b < s.histogram.size(); ++b) {
             const double h = fullest ? double(kPlotH) * double(s.histogram[b]) / double(fullest) : 0.0;
-            svg << "<rect class=\"bin\" data-count=\"" << s.histogram[b] << "\" x=\"" << ox + barW * double(b)
-                << "\" y=\"" << oy + kPlotH - h << "\" width=\"" << barW * 0.9 << "\" height=\"" << h
-                << "\" fill=\"#3b6ea5\"/>\n";
+            canvas.bar(s.histogram[b], ox + barW * double(b), oy + kPlotH - h, barW * 0.9, h);
         }
-        svg << "<text x=\"" << ox << "\" y=\"" << oy + kPlotH + 16 << "\" font-size=\"11\">"
-            << formatValue(s.histMin) << "</text>\n"
-            << "<text x=\"" << ox + kPlotW << "\" y=\"" << oy + kPlotH + 16
-            << "\" font-size=\"11\" text-anchor=\"end\">" << formatValue(s.histMax) << "</text>\n"
-            << "<text x=\"" << ox - 4 << "\" y=\"" << oy + 10 << "\" font-size=\"11\" text-anchor=\"end\">"
-            << fullest << "</text>\n";
+        canvas.text(ox, oy + kPlotH + 16, formatValue(s.histMin), 11, Anchor::Start);
+        canvas.text(ox + kPlotW, oy + kPlotH + 16, formatValue(s.histMax), 11, Anchor::End);
+        canvas.text(ox - 4, oy + 10, std::to_string(fullest), 11, Anchor::End);
         if (s.undefined > 0)
-            svg << "<text x=\"" << ox + kPlotW << "\" y=\"" << oy + 14
-                << "\" font-size=\"11\" text-anchor=\"end\">" << s.undefined << " undefined</text>\n";
-        svg << "</g>\n";
+            canvas.text(ox + kPlotW, oy + 14, std::to_string(s.undefined) + " undefined", 11, Anchor::End);
+        canvas.endPanel();
     }
-    svg << "</svg>\n";
+}
 
-    // Written under a temporary name, then renamed, so a failed run leaves no partial picture.
-    const std::string temp = path + ".tmp" + std::to_string(::getpid());
+class SvgCanvas : public HistogramCanvas {
+public:
+    std::ostringstream svg;
+
+    SvgCanvas()
     {
-        std::ofstream file(temp, std::ios::binary | std::ios::trunc);
-        if (!file) throw InputError(path, std::string("cannot write: ") + std::strerror(errno) +
-                                              " (check that the directory exists and is writable)");
-        const std::string text = svg.str();
-        file.write(text.data(), std::streamsize(text.size()));
-        file.close();
-        if (!file) {
-            std::remove(temp.c_str());
-            throw InputError(path, "cannot write (disk full?)");
-        }
+        svg << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+            << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << kPictureW << "\" height=\"" << kPictureH
+            << "\" viewBox=\"0 0 " << kPictureW << " " << kPictureH << "\" font-family=\"sans-serif\">\n"
+            << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
     }
-    if (std::rename(temp.c_str(), path.c_str()) != 0) {
-        const int err = errno;
-        std::remove(temp.c_str());
-        throw InputError(path, std::string("cannot rename the finished file into place: ") + std::strerror(err));
+    void text(int x, int y, const std::string& text, int size, picture::Anchor anchor) override
+    {
+        svg << "<text x=\"" << x << "\" y=\"" << y << "\" font-size=\"" << size << "\"";
+        if (anchor != picture::Anchor::Start)
+            svg << " text-anchor=\"" << (anchor == picture::Anchor::Middle ? "middle" : "end") << "\"";
+        svg << ">" << xmlEscape(text) << "</text>\n";
     }
+    void beginPanel(const MetricStats& stats) override
+    {
+        svg << "<g class=\"panel\" data-metric=\"" << metricName(stats.metric) << "\">\n";
+    }
+    void endPanel() override { svg << "</g>\n"; }
+    void frame(int x, int y, int w, int h) override
+    {
+        svg << "<rect x=\"" << x << "\" y=\"" << y << "\" width=\"" << w << "\" height=\"" << h
+            << "\" fill=\"none\" stroke=\"#888\"/>\n";
+    }
+    void bar(size_t count, double x, double y, double w, double h) override
+    {
+        svg << "<rect class=\"bin\" data-count=\"" << count << "\" x=\"" << x << "\" y=\"" << y
+            << "\" width=\"" << w << "\" height=\"" << h << "\" fill=\"#3b6ea5\"/>\n";
+    }
+};
+
+/// The same picture at kPngScale pixels per SVG unit, the text in the bitmap font at the
+/// whole-pixel scale nearest a tenth of its size (the monospaced glyphs, 6 font pixels a
+/// letter, are wider than a sans-serif font's), smaller where it would leave the picture (a
+/// long title, a count of millions left of its plot).
+class RasterCanvas : public HistogramCanvas {
+public:
+    RasterCanvas() : raster(kPictureW * kPngScale, kPictureH * kPngScale, kWhite) {}
+    picture::Raster raster;
+
+    void text(int x, int y, const std::string& text, int size, picture::Anchor anchor) override
+    {
+        const int px = x * kPngScale;
+        int scale = std::max(1, int(std::lround(double(size * kPngScale) / 10.0)));
+        auto fits = [&](int s) {
+            const int w = picture::Raster::textWidth(text, s);
+            const int left = anchor == picture::Anchor::Start ? px : anchor == picture::Anchor::Middle ? px - w / 2 : px - w;
+            return left >= 0 && left + w <= raster.width();
+        };
+        while (scale > 1 && !fits(scale)) --scale;
+        raster.text(px, y * kPngScale, text, scale, anchor, kInk);
+    }
+    void beginPanel(const MetricStats&) override {}
+    void endPanel() override {}
+    void frame(int x, int y, int w, int h) override
+    {
+        raster.frame(x * kPngScale, y * kPngScale, (x + w) * kPngScale, (y + h) * kPngScale, kFrame);
+    }
+    void bar(size_t, double x, double y, double w, double h) override
+    {
+        auto px = [](double v) { return int(std::lround(v * kPngScale)); };
+        raster.fill(px(x), px(y), px(x + w), px(y + h), kBar);
+    }
+
+    static constexpr int kPngScale = 2;
+    static constexpr picture::Colour kWhite{255, 255, 255}, kInk{0, 0, 0}, kFrame{0x88, 0x88, 0x88},
+        kBar{0x3b, 0x6e, 0xa5};
+};
+
+void writeWhole(const std::string& path, const std::string& bytes)
+{
+    AtomicFile file(path);
+    file.stream().write(bytes.data(), std::streamsize(bytes.size()));
+    file.commit();
+}
+
+} // namespace
+
+void writeHistogramSvg(const std::string& path, const QualityReport& report)
+{
+    SvgCanvas canvas;
+    drawHistograms(report, canvas);
+    canvas.svg << "</svg>\n";
+    writeWhole(path, canvas.svg.str());
+}
+
+void writeHistogramPng(const std::string& path, const QualityReport& report)
+{
+    RasterCanvas canvas;
+    drawHistograms(report, canvas);
+    writeWhole(path, picture::encodePng(canvas.raster));
+}
+
+void writeHistogramPicture(const std::string& path, const QualityReport& report)
+{
+    std::string extension = path.substr(std::min(path.size(), path.rfind('.')));
+    for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (extension == ".png") writeHistogramPng(path, report);
+    else if (extension == ".svg") writeHistogramSvg(path, report);
+    else throw InputError(path, "histograms are written as .svg or .png pictures");
 }
 
 } // namespace vdbmesh

@@ -1,6 +1,6 @@
 /// @file AtomicFile.cpp
 /// @brief Temporary-file-then-rename writing (see AtomicFile.h).
-#include "vdbmesh/outputs/AtomicFile.h"
+#include "vdbmesh/core/AtomicFile.h"
 
 #include "vdbmesh/core/Error.h"
 
