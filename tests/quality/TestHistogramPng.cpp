@@ -77,10 +77,10 @@ Decoded decodePng(const std::string& png)
     return d;
 }
 
-TEST(HistogramPng, IsAValidPngWhoseBarsAreTheHistograms)
+/// Writes @a r as a PNG and checks it: valid, 1440 x 960, each panel's bars (runs of the bar
+/// colour, left to right) the report's nonzero bins in proportion, every one visible.
+void expectPngOfReport(const QualityReport& r)
 {
-    const HexMesh mesh = jitteredGrid(8, 0.35, 17);
-    const QualityReport r = measureQuality(mesh, Convention::Verdict);
     const std::string path = std::string(VDBMESH_BINARY_DIR) + "/quality_hist_" + std::to_string(::getpid()) + ".PNG";
     writeHistogramPicture(path, r); // by its extension, in any case
     std::ifstream file(path, std::ios::binary);
@@ -123,6 +123,15 @@ TEST(HistogramPng, IsAValidPngWhoseBarsAreTheHistograms)
             for (int x = x0; x < x0 + panelW; ++x) ink += d.at(x, y, 0) == 0 && d.at(x, y, 1) == 0 && d.at(x, y, 2) == 0;
         EXPECT_GT(ink, 50) << metricName(s.metric);
     }
+}
+
+TEST(HistogramPng, IsAValidPngWhoseBarsAreTheHistograms)
+{
+    // A small mesh, and a large one whose fullest bins dwarf bins of a few elements (under a
+    // pixel in proportion: drawn one pixel high, so that no bin with elements is lost).
+    const QualityReport r = measureQuality(jitteredGrid(8, 0.35, 17), Convention::Verdict);
+    expectPngOfReport(r);
+    expectPngOfReport(measureQuality(jitteredGrid(27, 0.45, 99), Convention::Verdict));
 
     // Another extension is refused; a missing directory is a one-line InputError naming it.
     EXPECT_THROW(writeHistogramPicture(std::string(VDBMESH_BINARY_DIR) + "/q.gif", r), InputError);

@@ -218,10 +218,12 @@ public:
     {
         raster.frame(x * kPngScale, y * kPngScale, (x + w) * kPngScale, (y + h) * kPngScale, kFrame);
     }
-    void bar(size_t, double x, double y, double w, double h) override
+    void bar(size_t count, double x, double y, double w, double h) override
     {
         auto px = [](double v) { return int(std::lround(v * kPngScale)); };
-        raster.fill(px(x), px(y), px(x + w), px(y + h), kBar);
+        // A bin with elements shows, however few: at least one pixel high.
+        const int bottom = px(y + h), top = count > 0 ? std::min(px(y), bottom - 1) : px(y);
+        raster.fill(px(x), top, px(x + w), bottom, kBar);
     }
 
     static constexpr int kPngScale = 2;
