@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -534,11 +535,13 @@ openvdb::MaskTree::Ptr treeOf(std::vector<std::unique_ptr<MaskLeaf>>& parts)
     return tree;
 }
 
-/// One scan of @a points: its surface points, and the repairs of its critical blocks.
-openvdb::MaskTree::Ptr scan(const openvdb::MaskTree& points, const Domain* domain, std::vector<Coord>* repairs)
+/// Scans @a leaves of @a points: into surface[n] leaf n's surface points (null where none),
+/// and with a @a domain the repairs of the critical blocks leaf n checks, appended to
+/// @a repairs in leaf order.
+void scanLeaves(const openvdb::MaskTree& points, const Domain* domain, const std::vector<const MaskLeaf*>& leaves,
+                std::vector<std::unique_ptr<MaskLeaf>>& surface, std::vector<Coord>* repairs)
 {
-    const std::vector<const MaskLeaf*> leaves = leavesOf(points);
-    std::vector<std::unique_ptr<MaskLeaf>> surface(leaves.size());
+    surface.resize(leaves.size());
     std::vector<std::vector<Coord>> perLeaf(domain ? leaves.size() : 0);
     if (domain)
         tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size()),
@@ -557,38 +560,89 @@ openvdb::MaskTree::Ptr scan(const openvdb::MaskTree& points, const Domain* domai
         });
     if (repairs)
         for (const auto& list : perLeaf) repairs->insert(repairs->end(), list.begin(), list.end());
-    return treeOf(surface);
+}
+
+/// The leaves of @a points within one voxel of a point of @a added (sorted): the only ones
+/// whose surface points or critical blocks adding them can change (a leaf checks the blocks
+/// whose lowest corner lies in [-1, 7] of it, and a point's surface status looks at its face
+/// neighbours).
+std::vector<const MaskLeaf*> leavesAround(const openvdb::MaskTree& points, const std::vector<Coord>& added)
+{
+    constexpr int kDim = int(MaskLeaf::DIM), kLow = ~(kDim - 1);
+    std::vector<Coord> origins;
+    origins.reserve(added.size() * 2);
+    for (const Coord& q : added) {
+        // Per axis, the leaves one voxel either side reaches: its own, and a neighbour only from
+        // a leaf's first or last slice (most points lie inside: one leaf).
+        int from[3], to[3];
+        for (int a = 0; a < 3; ++a) {
+            const int slot = q[a] & (kDim - 1);
+            from[a] = slot == 0 ? -1 : 0;
+            to[a] = slot == kDim - 1 ? 1 : 0;
+        }
+        const Coord own(q.x() & kLow, q.y() & kLow, q.z() & kLow);
+        for (int i = from[0]; i <= to[0]; ++i)
+            for (int j = from[1]; j <= to[1]; ++j)
+                for (int k = from[2]; k <= to[2]; ++k) origins.push_back(own.offsetBy(i * kDim, j * kDim, k * kDim));
+    }
+    std::sort(origins.begin(), origins.end());
+    origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+    std::vector<const MaskLeaf*> leaves;
+    for (const Coord& o : origins)
+        if (const MaskLeaf* leaf = points.probeConstLeaf(o)) leaves.push_back(leaf);
+    return leaves;
 }
 
 } // namespace
 
 openvdb::MaskTree::Ptr surfacePoints(const openvdb::MaskTree& points)
 {
-    return scan(points, nullptr, nullptr);
+    std::vector<std::unique_ptr<MaskLeaf>> surface;
+    scanLeaves(points, nullptr, leavesOf(points), surface, nullptr);
+    return treeOf(surface);
 }
 
 size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain, openvdb::MaskTree::Ptr* surfaceOut)
 {
+    // Every mixed block holds a material point with a non-material face neighbour. The first
+    // scan reads every leaf; after a repair only the leaves around the added points can change,
+    // and only they are read again (the bunny at 400 voxels: 12 points, a second full scan was
+    // 6% of its quad surface).
+    std::vector<Coord> repairs;
+    std::vector<std::unique_ptr<MaskLeaf>> surface;
+    const std::vector<const MaskLeaf*> leaves = leavesOf(points);
+    scanLeaves(points, &domain, leaves, surface, &repairs);
+    std::map<Coord, size_t> slotOf; // leaf origin -> its surface slot, once a repair needs it
     size_t added = 0;
-    for (int pass = 0; pass < 1000; ++pass) {
-        // Every mixed block holds a material point with a non-material face neighbour.
-        std::vector<Coord> all;
-        openvdb::MaskTree::Ptr surface = scan(points, &domain, &all);
-        if (all.empty()) {
-            if (surfaceOut) *surfaceOut = surface;
-            return added;
-        }
-        std::sort(all.begin(), all.end());
-        all.erase(std::unique(all.begin(), all.end()), all.end());
+    for (int pass = 0; !repairs.empty(); ++pass) {
+        if (pass == 1000)
+            throw InputError(domain.source, "could not repair the non-manifold grid-point patterns "
+                                            "(try a coarser level=)");
+        std::sort(repairs.begin(), repairs.end());
+        repairs.erase(std::unique(repairs.begin(), repairs.end()), repairs.end());
+        std::vector<Coord> fresh;
         openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
-        for (const Coord& c : all)
+        for (const Coord& c : repairs)
             if (!acc.isValueOn(c)) {
                 acc.setValueOn(c);
-                ++added;
+                fresh.push_back(c);
             }
+        added += fresh.size();
+        if (slotOf.empty())
+            for (size_t n = 0; n < leaves.size(); ++n) slotOf.emplace(leaves[n]->origin(), n);
+        const std::vector<const MaskLeaf*> again = leavesAround(points, fresh);
+        std::vector<std::unique_ptr<MaskLeaf>> rescanned;
+        repairs.clear();
+        scanLeaves(points, &domain, again, rescanned, &repairs);
+        for (size_t i = 0; i < again.size(); ++i) {
+            // A leaf the repair created gets a slot of its own.
+            const auto slot = slotOf.emplace(again[i]->origin(), surface.size());
+            if (slot.second) surface.emplace_back();
+            surface[slot.first->second] = std::move(rescanned[i]);
+        }
     }
-    throw InputError(domain.source, "could not repair the non-manifold grid-point patterns "
-                                    "(try a coarser level=)");
+    if (surfaceOut) *surfaceOut = treeOf(surface);
+    return added;
 }
 
 namespace {
