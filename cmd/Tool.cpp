@@ -12,6 +12,7 @@
 
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/FileNames.h"
 #include "vdbmesh/core/MemoryBudget.h"
 #include "vdbmesh/inputs/ReadVolume.h"
 #include "vdbmesh/inputs/Samples.h"
@@ -34,16 +35,6 @@ namespace vdbmesh {
 namespace cli {
 
 namespace {
-
-std::string lowerExtension(const std::string& path)
-{
-    const size_t slash = path.find_last_of('/');
-    const size_t dot = path.find_last_of('.');
-    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-    std::string ext = path.substr(dot);
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    return ext;
-}
 
 bool isConfigFile(const std::string& path) { return lowerExtension(path) == ".txt"; }
 

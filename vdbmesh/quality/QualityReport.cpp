@@ -5,11 +5,11 @@
 
 #include "vdbmesh/core/AtomicFile.h"
 #include "vdbmesh/core/Error.h"
+#include "vdbmesh/core/FileNames.h"
 #include "vdbmesh/quality/PngEncode.h"
 #include "vdbmesh/quality/Raster.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -257,8 +257,7 @@ void writeHistogramPng(const std::string& path, const QualityReport& report)
 
 void writeHistogramPicture(const std::string& path, const QualityReport& report)
 {
-    std::string extension = path.substr(std::min(path.size(), path.rfind('.')));
-    for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
+    const std::string extension = lowerExtension(path);
     if (extension == ".png") writeHistogramPng(path, report);
     else if (extension == ".svg") writeHistogramSvg(path, report);
     else throw InputError(path, "histograms are written as .svg or .png pictures");
