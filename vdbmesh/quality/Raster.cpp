@@ -16,12 +16,6 @@ Raster::Raster(int width, int height, Colour background)
     fill(0, 0, mWidth, mHeight, background);
 }
 
-Colour Raster::at(int x, int y) const
-{
-    const std::uint8_t* p = row(y) + size_t(x) * 3;
-    return Colour{p[0], p[1], p[2]};
-}
-
 void Raster::fill(int x0, int y0, int x1, int y1, Colour c)
 {
     x0 = std::max(x0, 0);

@@ -12,7 +12,6 @@ namespace picture {
 
 struct Colour {
     std::uint8_t r, g, b;
-    bool operator==(const Colour& o) const { return r == o.r && g == o.g && b == o.b; }
 };
 
 /// Where a text's x lies: its left end, its centre or its right end.
@@ -25,7 +24,6 @@ public:
 
     int width() const { return mWidth; }
     int height() const { return mHeight; }
-    Colour at(int x, int y) const;
     /// Row @a y as width() RGB triples.
     const std::uint8_t* row(int y) const { return mPixels.data() + size_t(y) * size_t(mWidth) * 3; }
 
