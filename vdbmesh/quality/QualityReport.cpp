@@ -205,9 +205,8 @@ public:
         const int px = x * kPngScale;
         int scale = std::max(1, int(std::lround(double(size * kPngScale) / 10.0)));
         auto fits = [&](int s) {
-            const int w = picture::Raster::textWidth(text, s);
-            const int left = anchor == picture::Anchor::Start ? px : anchor == picture::Anchor::Middle ? px - w / 2 : px - w;
-            return left >= 0 && left + w <= raster.width();
+            const int left = picture::Raster::textLeft(px, text, s, anchor);
+            return left >= 0 && left + picture::Raster::textWidth(text, s) <= raster.width();
         };
         while (scale > 1 && !fits(scale)) --scale;
         raster.text(px, y * kPngScale, text, scale, anchor, kInk);

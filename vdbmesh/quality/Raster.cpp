@@ -46,10 +46,15 @@ int Raster::textWidth(const std::string& text, int scale)
     return int(text.size()) * (kGlyphWidth + 1) * scale - scale;
 }
 
-void Raster::text(int x, int baseline, const std::string& text, int scale, Anchor anchor, Colour c)
+int Raster::textLeft(int x, const std::string& text, int scale, Anchor anchor)
 {
     const int w = textWidth(text, scale);
-    int left = anchor == Anchor::Start ? x : anchor == Anchor::Middle ? x - w / 2 : x - w;
+    return anchor == Anchor::Start ? x : anchor == Anchor::Middle ? x - w / 2 : x - w;
+}
+
+void Raster::text(int x, int baseline, const std::string& text, int scale, Anchor anchor, Colour c)
+{
+    int left = textLeft(x, text, scale, anchor);
     const int top = baseline - kGlyphHeight * scale;
     for (char ch : text) {
         for (int r = 0; r < kGlyphHeight; ++r) {

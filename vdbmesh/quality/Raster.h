@@ -36,6 +36,8 @@ public:
     void text(int x, int baseline, const std::string& text, int scale, Anchor anchor, Colour c);
     /// The width text() gives @a text at @a scale.
     static int textWidth(const std::string& text, int scale);
+    /// Where text() starts @a text placed at @a x by @a anchor.
+    static int textLeft(int x, const std::string& text, int scale, Anchor anchor);
 
 private:
     int mWidth, mHeight;
