@@ -4,12 +4,11 @@
 // number is a level-set sphere of that radius (tools::createLevelSetSphere); MESH@DIM a triangle
 // mesh (.obj .ply .stl .off) made a level set by vdbmesh's reader (tools::meshToLevelSet) with
 // DIM voxels along its longest side.
+#include "PerfInput.h"
+
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/HeapTuning.h"
-#include "vdbmesh/inputs/ReadVolume.h"
-#include "vdbmesh/inputs/Samples.h"
 
-#include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <tbb/global_control.h>
@@ -121,24 +120,10 @@ int main(int argc, char** argv)
     const int all = tbb::info::default_concurrency();
 
     for (const std::string& input : inputs) {
-        const size_t at = input.find('@');
-        if (at == std::string::npos) {
-            const double radius = std::atof(input.c_str());
-            // A level-set sphere made by OpenVDB itself, voxel size 1.
-            openvdb::FloatGrid::Ptr grid = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
-                float(radius), openvdb::Vec3f(0), 1.0f, 3.0f);
-            char label[64];
-            std::snprintf(label, sizeof label, "sphere radius %.0f voxels", radius);
-            // Level 0 of radius 200 is 33 million hexes: minutes and gigabytes, so from 150 up
-            // the hex rows start at level 1.
-            benchGrid(label, Volume{grid, 0.0, Inside::Below, "sphere"}, radius < 150 ? 0 : 1, all);
-        } else {
-            ReadOptions options;
-            options.dim = std::atoi(input.c_str() + at + 1);
-            const std::string path = input.substr(0, at);
-            benchGrid(path + " as a level set, " + std::to_string(*options.dim) + " voxels along its longest side",
-                      readVolume(path, options), 1, all);
-        }
+        const perf::PerfInput p = perf::perfInput(input);
+        // Level 0 of radius 200 is 33 million hexes: minutes and gigabytes, so from 150 up (and
+        // for meshes) the hex rows start at level 1.
+        benchGrid(p.label, p.volume, p.radius > 0 && p.radius < 150 ? 0 : 1, all);
     }
     std::printf("\nratio = seconds / volumeToMesh seconds at the same thread count\n");
     return 0;

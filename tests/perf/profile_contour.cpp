@@ -6,11 +6,11 @@
 // The two methods alternate which runs first; "first" (ours or volumeToMesh) says who starts.
 // With repeats=1 each in fresh processes, first=ours and first=volumeToMesh compare both cold;
 // first=only runs ours alone (for a profile of our stages only).
+#include "PerfInput.h"
+
 #include "vdbmesh/contour/DualContour.h"
 #include "vdbmesh/core/HeapTuning.h"
-#include "vdbmesh/inputs/ReadVolume.h"
 
-#include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <tbb/global_control.h>
@@ -37,8 +37,6 @@ int main(int argc, char** argv)
     options.autoLevel = level == "auto";
     options.level = options.autoLevel ? 0 : std::atoi(level.c_str());
     const std::string input = argc > 3 ? argv[3] : "200";
-    const size_t at = input.find('@');
-    const double radius = at == std::string::npos ? std::atof(input.c_str()) : 0.0;
     const int repeats = argc > 4 ? std::atoi(argv[4]) : 3;
     const int threads = argc > 5 ? std::atoi(argv[5]) : tbb::info::default_concurrency();
     const std::string first = argc > 6 ? argv[6] : "ours";
@@ -47,15 +45,8 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "usage: profile_contour quad|hex [level|auto] [radius] [repeats] [threads] [ours|volumeToMesh|only]\n");
         return 2;
     }
-    Volume volume;
-    if (at == std::string::npos) {
-        volume = Volume{openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(float(radius), openvdb::Vec3f(0), 1.0f, 3.0f),
-                        0.0, Inside::Below, "sphere"};
-    } else {
-        ReadOptions read;
-        read.dim = std::atoi(input.c_str() + at + 1);
-        volume = readVolume(input.substr(0, at), read);
-    }
+    const perf::PerfInput in = perf::perfInput(input);
+    const Volume& volume = in.volume;
     size_t elements = 0;
     ContourReport report;
     double ours = 0, reference = 0; // summed, interleaved: a busy machine slows both alike
@@ -127,8 +118,7 @@ int main(int argc, char** argv)
     }
     std::printf("%d thread(s): ", threads);
     std::printf("%s level %d %s: %zu elements, %.4f s per run, volumeToMesh %.4f s, ratio %.2f\n",
-                kind.c_str(), options.level,
-                (at == std::string::npos ? "radius " + input : input).c_str(), elements, ours / repeats, reference / repeats,
+                kind.c_str(), options.level, in.label.c_str(), elements, ours / repeats, reference / repeats,
                 ours / reference);
     std::printf("  page faults per run %ld (volumeToMesh %ld), kernel seconds per run %.3f (volumeToMesh %.3f)\n",
                 oursKernel.faults / repeats, referenceKernel.faults / repeats, oursKernel.seconds / repeats,
