@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <regex>
@@ -279,7 +280,11 @@ TEST(MeasureQuality, HistogramSvgRoundTrips)
     std::remove(path.c_str());
     EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
     EXPECT_NE(svg.find("</svg>"), std::string::npos);
-    EXPECT_EQ(std::ifstream(path + ".tmp" + std::to_string(::getpid())).good(), false) << "temporary left behind";
+    // No temporary left behind (AtomicFile writes ".NAME.tmp.XXXXXX" beside the file).
+    const std::filesystem::path written(path);
+    const std::string temporary = "." + written.filename().string() + ".tmp.";
+    for (const auto& entry : std::filesystem::directory_iterator(written.parent_path()))
+        EXPECT_NE(entry.path().filename().string().rfind(temporary, 0), 0u) << "temporary left behind: " << entry.path();
 
     // Parse back the panels and their bin counts: they must be the report's histograms.
     const std::regex panel("<g class=\"panel\" data-metric=\"([a-z_]+)\">([\\s\\S]*?)</g>");
