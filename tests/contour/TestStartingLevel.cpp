@@ -120,6 +120,54 @@ TEST(StartingLevel, SurfaceDeviationMeasuresTheDistanceToASphere)
     EXPECT_NEAR(measured, exact, 0.05 * exact + 0.02);
 }
 
+// The measure is of the level's resolution: a vertex the contour left off the surface (its
+// validity passes do so where a projection would fold a quad) is measured on the surface.
+TEST(StartingLevel, SurfaceDeviationMeasuresWithTheVerticesOnTheSurface)
+{
+    SampleParams p;
+    p.voxel = 0.02;
+    const Sample s = makeSample("sphere", p);
+    ContourOptions o;
+    o.level = 3;
+    const QuadMesh quads = contourQuads(s.volume, o);
+    const double onSurface = surfaceDeviation(s.volume, 0.0, quads);
+    QuadMesh moved = quads;
+    double worstMidpoint = 0; // the exact distance of the moved vertices' edge midpoints
+    for (size_t v = 0; v < moved.points.size(); v += 97) {
+        Vec3& x = moved.points[v];
+        x *= 1.0 - 2.0 * p.voxel / x.length(); // 2 voxels inside, within the band
+    }
+    for (const Quad& q : moved.quads)
+        for (int c = 0; c < 4; ++c)
+            if (q[c] % 97 == 0) {
+                const Vec3 m = 0.5 * (moved.points[q[c]] + moved.points[q[(c + 1) % 4]]);
+                worstMidpoint = std::max(worstMidpoint, std::abs(m.length() - 1.0) / p.voxel);
+            }
+    EXPECT_GT(worstMidpoint, 0.9);
+    EXPECT_NEAR(surfaceDeviation(s.volume, 0.0, moved), onSurface, 0.01);
+}
+
+// At voxel 0.0055 the torus's contour at levels 1 to 3 leaves a few vertices where the surface
+// runs diagonally past a cell edge off the surface (up to 2.8 voxels at level 3): measured
+// where they were, every level strayed over eps=0.2 and level 0 was chosen (19 million hexes
+// where voxel 0.006 gives level 3).
+TEST(StartingLevel, VerticesLeftOffTheSurfaceDoNotForceTheFinestLevel)
+{
+    SampleParams p;
+    p.voxel = 0.0055;
+    const Sample s = makeSample("torus", p);
+    ContourOptions at;
+    at.level = 1;
+    const QuadMesh level1 = contourQuads(s.volume, at);
+    double farthest = 0;
+    for (const Vec3& x : level1.points) farthest = std::max(farthest, std::abs(s.distance(x)) / p.voxel);
+    EXPECT_GT(farthest, 0.5); // the case this test is about
+    ContourOptions o;
+    o.levelTolerance = 0.2;
+    const LevelChoice choice = selectStartingLevel(s.volume, o, true);
+    EXPECT_GE(choice.level, 2) << choice.why;
+}
+
 TEST(StartingLevel, ChosenSurfaceStaysWithinTolerance)
 {
     SampleParams p;

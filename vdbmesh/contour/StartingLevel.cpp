@@ -9,6 +9,7 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tree/LeafManager.h>
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -148,33 +149,62 @@ double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh)
     const double band = std::abs(double(grid.background()));
     const double beyondBand = (levelSet ? band : 0.0) / voxel + 1.0;
     const openvdb::math::MapBase& map = *xform.baseMap(); // not a shared_ptr copy per point
+    // F - iso and its world gradient at @a world (trilinear F, central differences half a
+    // voxel each side); false beyond a level set's band or where F is flat.
+    auto sample = [&](HalfVoxelStencil& stencil, const openvdb::FloatGrid::ConstAccessor& acc, const Vec3& world,
+                      double& offset, Vec3& gradient) {
+        const Vec3 i = xform.worldToIndex(world);
+        stencil.read(acc, i);
+        offset = double(stencil.sample(i)) - iso;
+        if (levelSet && std::abs(offset + iso) >= 0.9 * band) return false;
+        Vec3 g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3 lo = i, hi = i;
+            lo[a] -= 0.5;
+            hi[a] += 0.5;
+            g[a] = double(stencil.sample(hi)) - double(stencil.sample(lo));
+        }
+        gradient = map.applyIJT(g, world);
+        return gradient.lengthSqr() > 0;
+    };
+    // The level's surface is measured with its vertices on the isosurface (Newton steps of at
+    // most a voxel): what the level can resolve, not where the contour's validity passes left
+    // a few vertices (on a torus at voxel 0.005 they strayed 4 voxels at level 3, 0.7 at level
+    // 1, while level 3's surface through its projected vertices stays within 0.16).
+    std::vector<Vec3> onSurface(mesh.points.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.points.size()), [&](const tbb::blocked_range<size_t>& r) {
+        const openvdb::FloatGrid::ConstAccessor acc = grid.getConstAccessor();
+        HalfVoxelStencil stencil;
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            Vec3 x = mesh.points[v];
+            double offset;
+            Vec3 g;
+            for (int step = 0; step < 16 && sample(stencil, acc, x, offset, g); ++step) {
+                const Vec3 move = (-offset / g.lengthSqr()) * g;
+                const double length = move.length() / voxel;
+                if (length < 1e-3) break;
+                x += length > 1.0 ? move * (1.0 / length) : move;
+            }
+            onSurface[v] = x;
+        }
+    });
     auto reduce = [&](const tbb::blocked_range<size_t>& r, double worst) {
         const openvdb::FloatGrid::ConstAccessor acc = grid.getConstAccessor();
         HalfVoxelStencil stencil;
         auto deviation = [&](const Vec3& world) {
-            const Vec3 i = xform.worldToIndex(world);
-            stencil.read(acc, i);
-            const double f = double(stencil.sample(i));
-            if (levelSet && std::abs(f) >= 0.9 * band) return beyondBand;
+            double offset;
             Vec3 g;
-            for (int a = 0; a < 3; ++a) {
-                Vec3 lo = i, hi = i;
-                lo[a] -= 0.5;
-                hi[a] += 0.5;
-                g[a] = double(stencil.sample(hi)) - double(stencil.sample(lo));
-            }
-            const double slope = map.applyIJT(g, world).length();
-            if (!(slope > 0)) return beyondBand;
-            return std::abs(f - iso) / slope / voxel;
+            if (!sample(stencil, acc, world, offset, g)) return beyondBand;
+            return std::abs(offset) / g.length() / voxel;
         };
         for (size_t q = r.begin(); q != r.end(); ++q) {
             const Quad& quad = mesh.quads[q];
             Vec3 centre(0.0);
             for (int c = 0; c < 4; ++c) {
                 const Index a = quad[c], b = quad[(c + 1) % 4];
-                centre += 0.25 * mesh.points[a];
+                centre += 0.25 * onSurface[a];
                 // A closed surface walks each edge twice, once each way: measured once.
-                if (a < b) worst = std::max(worst, deviation(0.5 * (mesh.points[a] + mesh.points[b])));
+                if (a < b) worst = std::max(worst, deviation(0.5 * (onSurface[a] + onSurface[b])));
             }
             worst = std::max(worst, deviation(centre));
         }

@@ -33,8 +33,10 @@ LevelChoice selectStartingLevel(const Volume& volume, const ContourOptions& opti
                                 ContourReport* surfaceReport = nullptr);
 
 /// The largest first-order distance |F - iso| / |grad F| (voxels) of the edge midpoints and
-/// centres of @a mesh's quads from the isosurface F = @a iso; points beyond a level set's
-/// narrow band count as more than the band's width.
+/// centres of @a mesh's quads from the isosurface F = @a iso, with the quads' vertices first
+/// moved onto it (Newton steps): the level's resolution, not the few vertices its contour left
+/// off the surface to keep quads valid. Points beyond a level set's narrow band count as more
+/// than the band's width.
 double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh);
 
 } // namespace vdbmesh
