@@ -80,7 +80,7 @@ std::vector<ActionSpec> makeActions()
         {{"read", "i"}, "Read volumes (.vdb, stdin.vdb, .nii, .nrrd, .mha, DICOM dir, .raw, "
                         ".obj/.ply/.stl/.off), each pushed on the volume stack",
          {opt("files", T::List, "", "files to read; stdin.vdb reads standard input"),
-          opt("grid", T::String, "", ".vdb: grid name (default: the first float grid)"),
+          opt("grid", T::String, "", ".vdb: grid name, or its index in the file (default: the first float grid)"),
           isoOption(),
           opt("inside", T::Choice, "", "material side of iso (default: below for level sets, "
                                        "above for scans)", {"below", "above"}),

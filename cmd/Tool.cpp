@@ -202,6 +202,7 @@ void Tool::doRead(const ParsedAction& a)
         if (!mDry) {
             item.volume = std::make_shared<Volume>(readVolume(file, options));
             item.label = item.volume->name.empty() ? file : item.volume->name;
+            for (const std::string& note : item.volume->notes) mNotes.push_back(note);
         }
         mVolumes.push_back(std::move(item));
     }

@@ -87,6 +87,41 @@ TEST(ReadVdb, ChoosesGridByNameAndRejectsNonScalars)
     EXPECT_TRUE(first.name == "ball" || first.name == "small") << first.name;
 }
 
+// vdb_tool names every sphere "sphere": such grids are told apart by their place in the file,
+// and a reader that picks one of several says which and how to pick another.
+TEST(ReadVdb, SameNamedGridsAreChosenByIndex)
+{
+    const std::string file =
+        vdbTool(scratch("twins.vdb"), "-sphere r=1.0 voxel=0.05 -sphere r=0.5 voxel=0.05 center=2,0,0");
+    ReadOptions o;
+    std::vector<openvdb::Index64> voxels;
+    for (const char* index : {"0", "1"}) {
+        o.grid = index;
+        const Volume v = readVolume(file, o);
+        EXPECT_EQ(v.name, "sphere");
+        EXPECT_TRUE(v.notes.empty()) << v.notes.front();
+        voxels.push_back(v.grid->activeVoxelCount());
+    }
+    EXPECT_NE(voxels[0], voxels[1]); // two different grids
+    // The bigger sphere has about 4 times the band voxels of the smaller one.
+    EXPECT_GT(double(std::max(voxels[0], voxels[1])) / double(std::min(voxels[0], voxels[1])), 3.0);
+
+    const Volume first = readVolume(file);
+    EXPECT_EQ(first.grid->activeVoxelCount(), voxels[0]);
+    ASSERT_EQ(first.notes.size(), 1u);
+    EXPECT_NE(first.notes[0].find("2 float grids"), std::string::npos) << first.notes[0];
+    EXPECT_NE(first.notes[0].find("[1] 'sphere'"), std::string::npos) << first.notes[0];
+    o.grid = "sphere";
+    const Volume byName = readVolume(file, o);
+    EXPECT_EQ(byName.grid->activeVoxelCount(), voxels[0]);
+    ASSERT_EQ(byName.notes.size(), 1u);
+    EXPECT_NE(byName.notes[0].find("grid=INDEX"), std::string::npos) << byName.notes[0];
+
+    o.grid = "2";
+    const std::string missing = inputErrorOf([&] { readVolume(file, o); });
+    EXPECT_NE(missing.find("[0] 'sphere' (float), [1] 'sphere' (float)"), std::string::npos) << missing;
+}
+
 TEST(ReadVdb, FogVolumeIsInsideAboveWithoutIso)
 {
     const std::string file =

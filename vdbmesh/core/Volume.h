@@ -7,6 +7,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace vdbmesh {
 
@@ -19,6 +20,7 @@ struct Volume {
     Inside inside = Inside::Below; ///< level sets: below; scans (CT-like): above
     std::string source;            ///< file name or sample name, for messages
     std::string name;              ///< grid or sample name
+    std::vector<std::string> notes; ///< what the reader chose for the user (one line each)
 };
 
 /// The isovalue, or an InputError naming the source when none was given.

@@ -13,19 +13,21 @@
 #include <exception>
 #include <fstream>
 #include <ios>
+#include <optional>
 #include <sstream>
 
 namespace vdbmesh {
 
 namespace {
 
-/// "name (type, class)" for every grid, for messages.
+/// "[index] 'name' (type)" for every grid, for messages (names may repeat: vdb_tool writes
+/// every sphere as "sphere").
 std::string describeGrids(const openvdb::GridPtrVec& grids)
 {
     std::string list;
-    for (const auto& g : grids) {
+    for (size_t i = 0; i < grids.size(); ++i) {
         if (!list.empty()) list += ", ";
-        list += "'" + g->getName() + "' (" + g->valueType() + ")";
+        list += "[" + std::to_string(i) + "] '" + grids[i]->getName() + "' (" + grids[i]->valueType() + ")";
     }
     return list.empty() ? "none" : list;
 }
@@ -35,29 +37,53 @@ bool isScalarFloat(const openvdb::GridBase& grid)
     return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>();
 }
 
-/// Index of the grid to read: by name, else the first float or double grid.
-size_t chooseGrid(const openvdb::GridPtrVec& grids, const std::string& source,
-                  const ReadOptions& options)
+/// @a text as a grid position in a file of @a count grids, if it is one ("0", "12").
+std::optional<size_t> gridPosition(const std::string& text, size_t count)
+{
+    if (text.empty() || text.size() > 9 || text.find_first_not_of("0123456789") != std::string::npos)
+        return std::nullopt;
+    const size_t i = std::stoul(text);
+    return i < count ? std::optional<size_t>(i) : std::nullopt;
+}
+
+/// Index of the grid to read: by name, or by position in the file where no grid has that
+/// name; else the first float or double grid (with a note when there are others).
+size_t chooseGrid(const openvdb::GridPtrVec& grids, const std::string& source, const ReadOptions& options,
+                  std::vector<std::string>& notes)
 {
     if (grids.empty()) throw InputError(source, "holds no grids (write a grid into it)");
+    auto scalar = [&](size_t i) {
+        if (!isScalarFloat(*grids[i]))
+            throw InputError(source, "grid [" + std::to_string(i) + "] '" + grids[i]->getName() + "' holds " +
+                                         grids[i]->valueType() +
+                                         " values, not a scalar float field (choose a float or double grid "
+                                         "with grid=NAME or grid=INDEX; available: " + describeGrids(grids) + ")");
+        return i;
+    };
     if (!options.grid.empty()) {
-        for (size_t i = 0; i < grids.size(); ++i) {
-            if (grids[i]->getName() != options.grid) continue;
-            if (!isScalarFloat(*grids[i]))
-                throw InputError(source, "grid '" + options.grid + "' holds " +
-                                             grids[i]->valueType() +
-                                             " values, not a scalar float field (choose a "
-                                             "float or double grid with grid=NAME)");
-            return i;
-        }
-        throw InputError(source, "no grid named '" + options.grid + "' (available: " +
+        std::vector<size_t> named;
+        for (size_t i = 0; i < grids.size(); ++i)
+            if (grids[i]->getName() == options.grid) named.push_back(i);
+        if (named.size() > 1)
+            notes.push_back(source + " holds " + std::to_string(named.size()) + " grids named '" + options.grid +
+                            "'; read [" + std::to_string(named[0]) + "] (choose with grid=INDEX: " +
+                            describeGrids(grids) + ")");
+        if (!named.empty()) return scalar(named[0]);
+        if (const auto i = gridPosition(options.grid, grids.size())) return scalar(*i);
+        throw InputError(source, "no grid named '" + options.grid + "' nor at that index (available: " +
                                      describeGrids(grids) + ")");
     }
+    std::vector<size_t> floats;
     for (size_t i = 0; i < grids.size(); ++i)
-        if (isScalarFloat(*grids[i])) return i;
-    throw InputError(source, "has no float or double grid (available: " +
-                                 describeGrids(grids) + "; vector, bool and integer grids "
-                                 "cannot be meshed)");
+        if (isScalarFloat(*grids[i])) floats.push_back(i);
+    if (floats.empty())
+        throw InputError(source, "has no float or double grid (available: " + describeGrids(grids) +
+                                     "; vector, bool and integer grids cannot be meshed)");
+    if (floats.size() > 1)
+        notes.push_back(source + " holds " + std::to_string(floats.size()) + " float grids; read [" +
+                        std::to_string(floats[0]) + "] '" + grids[floats[0]]->getName() +
+                        "' (choose with grid=NAME or grid=INDEX: " + describeGrids(grids) + ")");
+    return floats[0];
 }
 
 /// Counts NaN and infinite values per leaf; remembers the first (in leaf order) for messages.
@@ -189,8 +215,11 @@ Volume readVdbStream(std::istream& in, const std::string& source, const ReadOpti
         openvdb::io::Stream stream(in, /*delayLoad=*/false);
         openvdb::GridPtrVecPtr grids = stream.getGrids();
         in.exceptions(std::ios::goodbit);
-        const size_t index = chooseGrid(*grids, source, options);
-        return toVolume((*grids)[index], source, options);
+        std::vector<std::string> notes;
+        const size_t index = chooseGrid(*grids, source, options, notes);
+        Volume volume = toVolume((*grids)[index], source, options);
+        volume.notes = std::move(notes);
+        return volume;
     } catch (const std::ios_base::failure&) {
         in.exceptions(std::ios::goodbit);
         throw InputError(source, "ends too early: the .vdb data is truncated (write it again)");

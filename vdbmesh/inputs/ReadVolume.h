@@ -3,7 +3,8 @@
 /// holds voxel spacing and origin, with isovalue and material side).
 ///
 /// By extension:
-/// - `.vdb` (and `stdin.vdb` for standard input): grid `grid=NAME`, default the first float grid;
+/// - `.vdb` (and `stdin.vdb` for standard input): grid `grid=NAME` or `grid=INDEX` (its place in
+///   the file, where no grid has that name), default the first float grid (noted when others exist);
 ///   level sets (iso 0, inside below) and fog/scalar grids (inside above, no default iso).
 /// - `.nii`, `.nii.gz`, `.nrrd`, `.nhdr`, `.mha`, `.mhd`, a directory (DICOM series): through ITK.
 /// - `.raw`, or any file given `dims=`: raw samples (`type=`, `spacing=`, `endian=`, `offset=`).
@@ -34,7 +35,7 @@
 namespace vdbmesh {
 
 struct ReadOptions {
-    std::string grid;                   ///< .vdb: grid name; empty = first float grid
+    std::string grid;                   ///< .vdb: grid name or index; empty = first float grid
     std::optional<double> iso;          ///< overrides the default isovalue
     std::optional<Inside> inside;       ///< overrides the default material side
     // Raw volumes (also any file when dims is given)
