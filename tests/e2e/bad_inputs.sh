@@ -189,9 +189,9 @@ bad "$T/ramp.raw" "no isovalue for this scan (give iso=VALUE" -read "$T/ramp.raw
 
 # ---- .vdb grids of the wrong kind, empty or non-finite, damaged files
 if [ -e "$T/sphere.vdb" ]; then
-    badread "$T/vector.vdb" "has no float or double grid (available: 'velocity' (vec3s)"
-    badread "$T/mask.vdb" "has no float or double grid (available: 'mask' (bool)"
-    badread "$T/vector_and_sphere.vdb" "grid 'velocity' holds vec3s values, not a scalar float field" grid=velocity
+    badread "$T/vector.vdb" "has no float or double grid (available: [0] 'velocity' (vec3s)"
+    badread "$T/mask.vdb" "has no float or double grid (available: [0] 'mask' (bool)"
+    badread "$T/vector_and_sphere.vdb" "grid [0] 'velocity' holds vec3s values, not a scalar float field" grid=velocity
     badread "$T/empty.vdb" "grid 'empty' is empty: no active voxels"
     badread "$T/nan.vdb" "grid 'holes' has 2 NaN or infinite voxel values, the first at index"
     badread "$T/sphere.vdb" "iso=5 is outside the range of the data" iso=5
