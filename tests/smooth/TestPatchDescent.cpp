@@ -54,3 +54,54 @@ TEST(PatchDescent, FreezesAVertexWhoseEveryMoveInverts)
     std::printf("patch with a frozen vertex: worst scaled Jacobian %.4f -> %.4f\n", before.minScaled, after.minScaled);
     EXPECT_GT(after.minScaled, before.minScaled + 0.1);
 }
+
+// Under the feature floor the worst element's features give way in the patches too, as in the
+// optimization (SmoothOptions::featureFloor): on a noisy scan most "sharp edges" are noise,
+// and the worst quad of the depth-2 MRI surface had two of its corners on one. Here the only
+// vertex that can lift the worst quad is a feature vertex, pushed off its place on a plane.
+TEST(PatchDescent, FeaturesGiveWayUnderTheFeatureFloor)
+{
+    constexpr int kSide = 4;
+    QuadMesh grid;
+    for (int j = 0; j <= kSide; ++j)
+        for (int i = 0; i <= kSide; ++i) grid.points.push_back(Vec3(i, j, 0));
+    auto id = [](int i, int j) { return Index(j * (kSide + 1) + i); };
+    for (int j = 0; j < kSide; ++j)
+        for (int i = 0; i < kSide; ++i) grid.quads.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+    const Index feature = id(2, 2);
+    const size_t n = grid.points.size();
+    QuadModel model{&grid.quads, {}, incidentElements(grid.quads, n)};
+    for (size_t q = 0; q < grid.quads.size(); ++q) model.reference.push_back(Vec3(0, 0, 1));
+    std::vector<Kind> strict(n, Kind::Fixed), relaxed(n, Kind::Fixed);
+    strict[feature] = Kind::Edge;
+    relaxed[feature] = Kind::Surface;
+    const std::vector<int> tag(n, 0);
+    const SurfaceProjector plane = [](const Vec3& p, int) { return Vec3(p.x(), p.y(), 0.0); };
+    const auto size = [](Index) { return 1.0; };
+    const Adjacency incident = incidentElements(grid.quads, n);
+
+    auto lift = [&](const std::vector<Kind>* relaxedKind, double floor, Vec3& endsAt) {
+        std::vector<Vec3> points = grid.points;
+        points[feature] = Vec3(2.45, 2.45, 0.0); // its quad toward (3, 3): 0.198
+        const PatchMesh<QuadModel, decltype(size)> mesh{model, incident, strict, tag, size, plane, points,
+                                                        relaxedKind, floor};
+        const PatchReport r = improveWorstPatches(mesh, 3.0, PatchOptions{});
+        endsAt = points[feature];
+        return r;
+    };
+    Vec3 at;
+    const PatchReport fixedFeature = lift(nullptr, 0.3, at);
+    ASSERT_LT(fixedFeature.worstBefore, 0.3);
+    EXPECT_EQ(fixedFeature.worstAfter, fixedFeature.worstBefore); // nothing else can move
+    EXPECT_EQ(at, Vec3(2.45, 2.45, 0.0));
+
+    const PatchReport aboveFloor = lift(&relaxed, fixedFeature.worstBefore - 0.01, at);
+    EXPECT_EQ(aboveFloor.worstAfter, aboveFloor.worstBefore); // the worst is over the floor: the feature holds
+    EXPECT_EQ(at, Vec3(2.45, 2.45, 0.0));
+
+    const PatchReport givesWay = lift(&relaxed, 0.3, at);
+    std::printf("worst quad with its feature vertex held / giving way: %.4f / %.4f\n", fixedFeature.worstAfter,
+                givesWay.worstAfter);
+    EXPECT_GT(givesWay.worstAfter, 0.9);
+    EXPECT_EQ(at.z(), 0.0); // on its surface
+}

@@ -189,6 +189,8 @@ public:
 
     /// How each vertex moves (as classified) and the elements around each vertex.
     const std::vector<Kind>& kinds() const { return mStrict; }
+    /// The same with feature vertices on one surface sliding on it (SmoothOptions::featureFloor).
+    const std::vector<Kind>& relaxedKinds() const { return mRelaxed; }
     const Adjacency& incident() const { return mIncident; }
     const std::vector<int>& tags() const { return mTag; }
 

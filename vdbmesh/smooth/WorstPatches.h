@@ -451,6 +451,11 @@ struct PatchMesh {
     const LocalSize& localSize;
     const SurfaceProjector& project; ///< may be empty: boundary vertices then stay
     std::vector<Vec3>& points;
+    /// The kinds with feature vertices sliding on their surface (Improver::relaxedKinds), for
+    /// patches whose worst element is under featureFloor (SmoothOptions::featureFloor: quality
+    /// before creases, as in the optimization). Null: features never move in a patch.
+    const std::vector<Kind>* relaxedKind = nullptr;
+    double featureFloor = 0;
 
     decltype(auto) elements() const { return model.elements(); }
 
@@ -469,7 +474,13 @@ struct PatchMesh {
         frontier = count;
     }
 
-    bool movable(Index v) const { return kind[v] == Kind::Free || (kind[v] == Kind::Surface && project && tag[v] >= 0); }
+    /// @a relax: with features sliding on their surface (relaxedKind).
+    bool movable(Index v, bool relax = false) const
+    {
+        const Kind k = kindOf(v, relax);
+        return k == Kind::Free || (k == Kind::Surface && project && tag[v] >= 0);
+    }
+    Kind kindOf(Index v, bool relax) const { return relax && relaxedKind ? (*relaxedKind)[v] : kind[v]; }
 
     /// A patch's parts: its movable vertices (sorted) and how each moves, the elements around
     /// them (sorted), their quality and mean edge length.
@@ -481,17 +492,19 @@ struct PatchMesh {
         double size = 0;
     };
 
-    Parts parts(const std::vector<Index>& hood) const
+    Parts parts(const std::vector<Index>& hood, bool relax = false) const
     {
         Parts p;
         for (Index v : hood)
-            if (movable(v)) p.free.push_back(v);
+            if (movable(v, relax)) p.free.push_back(v);
         std::sort(p.free.begin(), p.free.end());
         auto onSurface = [&](Index v) {
             return (project(points[v], tag[v]) - points[v]).length() <= kOnSurface * localSize(v);
         };
         for (Index v : p.free)
-            p.surface.push_back(kind[v] == Kind::Free ? kMovesFreely : onSurface(v) ? tag[v] : kMovesTangentially);
+            p.surface.push_back(kindOf(v, relax) == Kind::Free ? kMovesFreely
+                                : onSurface(v)                      ? tag[v]
+                                                                    : kMovesTangentially);
         for (Index v : p.free) p.around.insert(p.around.end(), incident.begin(v), incident.end(v));
         std::sort(p.around.begin(), p.around.end());
         p.around.erase(std::unique(p.around.begin(), p.around.end()), p.around.end());
@@ -585,6 +598,8 @@ PatchReport improveWorstPatches(const PatchMesh<Model, LocalSize>& mesh, double 
         stages.push_back({stages.back().rings, stages.back().sharper * kLastSharper, options.maxIterations * kLastLonger});
     while (report.tried < options.maxPatches) {
         const size_t worst = worstElement();
+        // Under the feature floor the worst element's features give way (as in the optimization).
+        const bool relax = scaled[worst] < mesh.featureFloor;
         bool lifted = false;
         // The vertices within `grown` element rings of the worst element; the ring last added
         // starts at `frontier`. Each stage grows it to its own rings.
@@ -596,8 +611,8 @@ PatchReport improveWorstPatches(const PatchMesh<Model, LocalSize>& mesh, double 
             for (; grown < size_t(stages[stage].rings); ++grown) mesh.grow(hood, frontier, seen);
             // A patch that cannot move the worst element cannot lift it.
             const auto& corners = elements[worst];
-            if (std::none_of(corners.begin(), corners.end(), [&](Index v) { return mesh.movable(v); })) break;
-            auto parts = mesh.parts(hood);
+            if (std::none_of(corners.begin(), corners.end(), [&](Index v) { return mesh.movable(v, relax); })) break;
+            auto parts = mesh.parts(hood, relax);
             Patch<Model> patch(mesh.model, mesh.points, parts.free, std::move(parts.surface), parts.around,
                                mesh.project);
             const std::vector<Vec3> saved = patch.save();
