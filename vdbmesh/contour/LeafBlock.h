@@ -22,27 +22,55 @@ const typename NodeT::ChildNodeType* leafChildAt(const NodeT& node, openvdb::Ind
     return node.isChildMaskOn(n) ? node.getTable()[n].getChild() : nullptr;
 }
 
-/// The non-child entries (tiles) of internal node @a node as visit(level, box, value), read
-/// straight from its table: their box is only worked out for the values @a wanted accepts.
-template <typename NodeT, typename Wanted, typename Visit>
-void forEachNodeTile(const NodeT& node, Wanted&& wanted, Visit&& visit)
+/// f(n) for the table offsets n of internal node @a node whose entries start on the grid of
+/// @a stride (a power of 2): with a stride wider than the entries, a coarse level's points lie
+/// only in those (at stride 32 one lower-node entry in 64); else for every offset.
+template <typename NodeT, typename F>
+void forEachSlotOnGrid(const NodeT& node, int stride, F&& f)
 {
-    const auto* table = node.getTable();
-    for (openvdb::Index n = 0; n < NodeT::NUM_VALUES; ++n) {
-        if (node.isChildMaskOn(n)) continue;
-        const auto value = table[n].getValue();
-        if (!wanted(value)) continue;
-        visit(NodeT::LEVEL, openvdb::CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM),
-              value);
+    constexpr int kChild = int(NodeT::ChildNodeType::DIM);
+    constexpr int kSlots = int(NodeT::DIM) / kChild; // per axis
+    if (stride <= kChild) {
+        for (openvdb::Index n = 0; n < NodeT::NUM_VALUES; ++n) f(n);
+        return;
+    }
+    const openvdb::Coord o = node.origin();
+    const int step = stride / kChild;
+    auto onGrid = [&](int c, int i) { return (c + kChild * i) % stride == 0; };
+    for (int i = 0; i < kSlots; i += step) {
+        if (!onGrid(o.x(), i)) continue;
+        for (int j = 0; j < kSlots; j += step) {
+            if (!onGrid(o.y(), j)) continue;
+            for (int l = 0; l < kSlots; l += step)
+                if (onGrid(o.z(), l)) f(openvdb::Index((i * kSlots + j) * kSlots + l));
+        }
     }
 }
 
+/// The non-child entries (tiles) of internal node @a node as visit(level, box, value), read
+/// straight from its table: their box is only worked out for the values @a wanted accepts.
+/// With a @a stride wider than the tiles, only those that start on its grid (forEachSlotOnGrid:
+/// a tile narrower than the stride holds a coarse point only if it starts on it).
+template <typename NodeT, typename Wanted, typename Visit>
+void forEachNodeTile(const NodeT& node, Wanted&& wanted, Visit&& visit, int stride = 1)
+{
+    const auto* table = node.getTable();
+    forEachSlotOnGrid(node, stride, [&](openvdb::Index n) {
+        if (node.isChildMaskOn(n)) return;
+        const auto value = table[n].getValue();
+        if (!wanted(value)) return;
+        visit(NodeT::LEVEL, openvdb::CoordBBox::createCube(node.offsetToGlobalCoord(n), NodeT::ChildNodeType::DIM),
+              value);
+    });
+}
+
 /// Every tile of @a tree (root, upper and lower internal nodes; active or not) whose value
-/// @a wanted accepts, as visit(level, box, value). A level set's internal nodes are mostly
-/// tiles (32^3 entries in each upper one): the tree-wide value iterator's generic descent cost
-/// ~100 instructions a tile, a table read a few.
+/// @a wanted accepts, as visit(level, box, value); with a @a stride, of the internal nodes'
+/// tiles narrower than it only those that start on its grid (forEachNodeTile). A level set's
+/// internal nodes are mostly tiles (32^3 entries in each upper one): the tree-wide value
+/// iterator's generic descent cost ~100 instructions a tile, a table read a few.
 template <typename TreeT, typename Wanted, typename Visit>
-void forEachTile(const TreeT& tree, Wanted&& wanted, Visit&& visit)
+void forEachTile(const TreeT& tree, Wanted&& wanted, Visit&& visit, int stride = 1)
 {
     using Root = typename TreeT::RootNodeType;
     using Upper = typename Root::ChildNodeType;
@@ -51,8 +79,8 @@ void forEachTile(const TreeT& tree, Wanted&& wanted, Visit&& visit)
     for (auto t = root.cbeginValueAll(); t; ++t)
         if (wanted(*t)) visit(Root::LEVEL, openvdb::CoordBBox::createCube(t.getCoord(), Upper::DIM), *t);
     for (auto upper = root.cbeginChildOn(); upper; ++upper) {
-        forEachNodeTile(*upper, wanted, visit);
-        for (auto lower = upper->cbeginChildOn(); lower; ++lower) forEachNodeTile(*lower, wanted, visit);
+        forEachNodeTile(*upper, wanted, visit, stride);
+        for (auto lower = upper->cbeginChildOn(); lower; ++lower) forEachNodeTile(*lower, wanted, visit, stride);
     }
 }
 

@@ -140,9 +140,20 @@ void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::Ma
     {
         openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(points);
         constexpr int kLeafDim = int(FloatTree::LeafNodeType::DIM);
+        // A stride of a leaf or more: a leaf holds a coarse point only at its origin, so only
+        // the leaves there are looked at (the tree's leaf iterator over every leaf of a
+        // radius-1000 sphere took 0.02 s for each level the level choice measures).
+        if (s >= kLeafDim) {
+            std::vector<const LowerNodeOf<FloatTree>*> nodes;
+            tree.getNodes(nodes);
+            for (const auto* node : nodes)
+                forEachSlotOnGrid(*node, s, [&](openvdb::Index n) {
+                    if (!node->isChildMaskOn(n)) return;
+                    const Coord f = node->offsetToGlobalCoord(n);
+                    acc.touchLeaf(Coord(f.x() / s, f.y() / s, f.z() / s));
+                });
+        } else
         for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-            // A stride of a leaf or more: a leaf holds a coarse point only at its origin.
-            if (s >= kLeafDim && !onCoarseGrid(leaf->origin(), s)) continue;
             const CoordBBox box = coarseBoxOf(leaf->getNodeBoundingBox(), s);
             if (box.empty()) continue;
             const int d = openvdb::MaskTree::LeafNodeType::DIM;
@@ -374,7 +385,7 @@ openvdb::MaskTree::Ptr materialPoints(const Domain& domain, Voxelize voxelize)
                     // Wider (both powers of 2): a block of at least 2^3 coarse points.
                     points->fill(coarseBoxOf(tile, s), true, true);
                 }
-            });
+            }, s);
         }
         openvdb::tools::pruneInactive(*points); // leaves that hold no material point
     }
