@@ -667,6 +667,16 @@ struct CoarserPart {
     std::vector<Coord> tiles;
 };
 
+/// Bits 0, 2, 4, 6 of a byte as bits 0 to 3.
+constexpr std::array<uint8_t, 256> evenBitsTable()
+{
+    std::array<uint8_t, 256> t{};
+    for (int b = 0; b < 256; ++b)
+        t[b] = uint8_t((b & 1) | ((b >> 1) & 2) | ((b >> 2) & 4) | ((b >> 3) & 8));
+    return t;
+}
+constexpr std::array<uint8_t, 256> kEvenBits = evenBitsTable();
+
 /// The coarser points of the 64^3 coarse points below finer @a node: each coarse leaf halves
 /// 2x2x2 of its slots, the one at octant (dx, dy, dz) giving the coarse leaf's voxels
 /// (4dx + i, 4dy + j, 4dz + l) from its own (2i, 2j, 2l).
@@ -694,16 +704,21 @@ CoarserPart coarserPart(const LowerMaskNode& node)
             if (allOn) part.tiles.push_back(origin);
             if (allOn || !anyOn) continue;
         }
+        // A mask word is an x slice, its bytes y rows, their bits z: the even z of an even y
+        // row of an even x slice, packed (kEvenBits), make half a coarse row.
         openvdb::util::NodeMask<3> mask;
-        for (int o = 0; o < 8; ++o)
-            for (int i = 0; i < 4; ++i)
-                for (int j = 0; j < 4; ++j)
-                    for (int l = 0; l < 4; ++l) {
-                        const openvdb::Index from = (2 * i) << 6 | (2 * j) << 3 | 2 * l;
-                        const openvdb::Index to = (4 * (o >> 2) + i) << 6 | (4 * ((o >> 1) & 1) + j) << 3 |
-                                                  (4 * (o & 1) + l);
-                        if (child[o] ? child[o]->getValueMask().isOn(from) : tileOn[o]) mask.setOn(to);
-                    }
+        for (int o = 0; o < 8; ++o) {
+            if (!child[o] && !tileOn[o]) continue;
+            const int ox = o >> 2, oy = (o >> 1) & 1, oz = o & 1;
+            for (int i = 0; i < 4; ++i) {
+                const uint64_t slice = child[o] ? child[o]->getValueMask().getWord<uint64_t>(2 * i) : ~uint64_t(0);
+                uint64_t& coarseSlice = mask.getWord<uint64_t>(4 * ox + i);
+                for (int j = 0; j < 4; ++j) {
+                    const uint64_t half = kEvenBits[(slice >> (16 * j)) & 0xFFu];
+                    coarseSlice |= half << (8 * (4 * oy + j) + 4 * oz);
+                }
+            }
+        }
         if (mask.isOff()) continue;
         part.leaves.push_back(std::make_unique<MaskLeaf>(origin));
         part.leaves.back()->setValueMask(mask);
@@ -715,25 +730,57 @@ CoarserPart coarserPart(const LowerMaskNode& node)
 
 openvdb::MaskTree::Ptr coarserMaterialPoints(const openvdb::MaskTree& points, Voxelize voxelize)
 {
+    using MaskUpper = openvdb::MaskTree::RootNodeType::ChildNodeType;
     auto coarse = std::make_shared<openvdb::MaskTree>();
-    // Tiles above the lowest internal nodes: boxes of 128^3 or more, halved.
+    // Below the tiles of the upper nodes, node by node: the 8 finer nodes that halve into one
+    // coarse lowest node make it together, the coarse nodes in parallel (linking each leaf
+    // into the tree one at a time through an accessor took half of the radius-1000 sphere's
+    // first coarsening); only the coarse nodes are linked serially.
+    std::vector<const LowerMaskNode*> nodes;
+    points.getNodes(nodes);
+    auto coarseOrigin = [](const LowerMaskNode& node) {
+        const Coord& o = node.origin();
+        constexpr int kMask = ~int(LowerMaskNode::DIM - 1);
+        return Coord((o.x() >> 1) & kMask, (o.y() >> 1) & kMask, (o.z() >> 1) & kMask);
+    };
+    std::sort(nodes.begin(), nodes.end(), [&](const LowerMaskNode* a, const LowerMaskNode* b) {
+        return coarseOrigin(*a) < coarseOrigin(*b);
+    });
+    std::vector<size_t> groupStart;
+    for (size_t n = 0; n < nodes.size(); ++n)
+        if (n == 0 || coarseOrigin(*nodes[n]) != coarseOrigin(*nodes[n - 1])) groupStart.push_back(n);
+    groupStart.push_back(nodes.size());
+    std::vector<std::unique_ptr<LowerMaskNode>> made(groupStart.size() - 1);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, made.size()), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t g = r.begin(); g != r.end(); ++g) {
+            auto node = std::make_unique<LowerMaskNode>(coarseOrigin(*nodes[groupStart[g]]), false, false);
+            bool any = false;
+            for (size_t n = groupStart[g]; n < groupStart[g + 1]; ++n) {
+                CoarserPart part = coarserPart(*nodes[n]);
+                for (const Coord& c : part.tiles) node->addTile(1, c, true, true);
+                for (auto& leaf : part.leaves) node->addLeaf(leaf.release());
+                any |= !part.tiles.empty() || !part.leaves.empty();
+            }
+            if (any) made[g] = std::move(node);
+        }
+    });
+    auto& root = coarse->root();
+    for (auto& lower : made) {
+        if (!lower) continue;
+        MaskUpper* upper = root.probeNode<MaskUpper>(lower->origin());
+        if (!upper) {
+            upper = new MaskUpper(lower->origin(), false, false);
+            root.addChild(upper);
+        }
+        upper->addChild(lower.release());
+    }
+    // The tiles above the lowest internal nodes: boxes of 128^3 or more, halved. They cover
+    // no finer node, so none of the coarse nodes' points either.
     {
         auto it = points.cbeginValueOn();
         it.setMaxDepth(it.getLeafDepth() - 2);
         for (; it; ++it)
             coarse->fill(coarseBoxOf(it.getBoundingBox(), 2), true, true);
-    }
-    // Below them, node by node in parallel; linked into the tree serially.
-    std::vector<const LowerMaskNode*> nodes;
-    points.getNodes(nodes);
-    std::vector<CoarserPart> parts(nodes.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nodes.size()), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t n = r.begin(); n != r.end(); ++n) parts[n] = coarserPart(*nodes[n]);
-    });
-    openvdb::tree::ValueAccessor<openvdb::MaskTree> acc(*coarse);
-    for (CoarserPart& part : parts) {
-        for (const Coord& c : part.tiles) acc.addTile(1, c, true, true);
-        for (auto& leaf : part.leaves) acc.addLeaf(leaf.release());
     }
     return voxelized(coarse, voxelize);
 }
