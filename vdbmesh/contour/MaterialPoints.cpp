@@ -31,6 +31,25 @@ using openvdb::Coord;
 using openvdb::CoordBBox;
 using FloatTree = openvdb::FloatTree;
 
+using LowerMaskNode = LowerNodeOf<openvdb::MaskTree>;
+
+/// Links lowest internal nodes made apart (in parallel) into @a points, each under its upper
+/// node (made where missing); null entries are skipped. Each origin at most once.
+void linkLowerNodes(openvdb::MaskTree& points, std::vector<std::unique_ptr<LowerMaskNode>>& made)
+{
+    using MaskUpper = openvdb::MaskTree::RootNodeType::ChildNodeType;
+    auto& root = points.root();
+    for (auto& lower : made) {
+        if (!lower) continue;
+        MaskUpper* upper = root.probeNode<MaskUpper>(lower->origin());
+        if (!upper) {
+            upper = new MaskUpper(lower->origin(), false, false);
+            root.addChild(upper);
+        }
+        upper->addChild(lower.release());
+    }
+}
+
 int floorDiv(int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 int ceilDiv(int a, int b) { return -floorDiv(-a, b); }
 
@@ -98,16 +117,14 @@ openvdb::util::NodeMask<3> materialOfLeaf(const Domain& domain, const float* dat
 void classifyFineLeaves(const Domain& domain, const FloatTree& tree, openvdb::MaskTree& points)
 {
     using MaskLeaf = openvdb::MaskTree::LeafNodeType;
-    using MaskUpper = openvdb::MaskTree::RootNodeType::ChildNodeType;
-    using MaskLower = MaskUpper::ChildNodeType;
     using FineLower = FloatTree::RootNodeType::ChildNodeType::ChildNodeType;
     std::vector<const FineLower*> fine;
     tree.getNodes(fine);
-    std::vector<std::unique_ptr<MaskLower>> made(fine.size());
+    std::vector<std::unique_ptr<LowerMaskNode>> made(fine.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, fine.size()), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t n = r.begin(); n != r.end(); ++n) {
             if (fine[n]->getChildMask().isOff()) continue; // tiles only: the tile pass's
-            made[n] = std::make_unique<MaskLower>(fine[n]->origin(), false, false);
+            made[n] = std::make_unique<LowerMaskNode>(fine[n]->origin(), false, false);
             for (auto leaf = fine[n]->cbeginChildOn(); leaf; ++leaf) {
                 auto points = std::make_unique<MaskLeaf>(leaf->origin());
                 points->setValueMask(materialOfLeaf(domain, leaf->buffer().data()));
@@ -115,16 +132,7 @@ void classifyFineLeaves(const Domain& domain, const FloatTree& tree, openvdb::Ma
             }
         }
     });
-    auto& root = points.root();
-    for (auto& lower : made) {
-        if (!lower) continue;
-        MaskUpper* upper = root.probeNode<MaskUpper>(lower->origin());
-        if (!upper) {
-            upper = new MaskUpper(lower->origin(), false, false);
-            root.addChild(upper);
-        }
-        upper->addChild(lower.release());
-    }
+    linkLowerNodes(points, made);
 }
 
 /// The coarse points of every leaf of @a tree, classified in place: the mask leaves that cover
@@ -658,8 +666,6 @@ size_t makeWellComposed(openvdb::MaskTree& points, const Domain& domain, openvdb
 
 namespace {
 
-using LowerMaskNode = LowerNodeOf<openvdb::MaskTree>;
-
 /// What one lowest internal node of a finer set gives the coarser one (see
 /// coarserMaterialPoints): leaves, and the origins of leaf-sized tiles.
 struct CoarserPart {
@@ -730,7 +736,6 @@ CoarserPart coarserPart(const LowerMaskNode& node)
 
 openvdb::MaskTree::Ptr coarserMaterialPoints(const openvdb::MaskTree& points, Voxelize voxelize)
 {
-    using MaskUpper = openvdb::MaskTree::RootNodeType::ChildNodeType;
     auto coarse = std::make_shared<openvdb::MaskTree>();
     // Below the tiles of the upper nodes, node by node: the 8 finer nodes that halve into one
     // coarse lowest node make it together, the coarse nodes in parallel (linking each leaf
@@ -764,16 +769,7 @@ openvdb::MaskTree::Ptr coarserMaterialPoints(const openvdb::MaskTree& points, Vo
             if (any) made[g] = std::move(node);
         }
     });
-    auto& root = coarse->root();
-    for (auto& lower : made) {
-        if (!lower) continue;
-        MaskUpper* upper = root.probeNode<MaskUpper>(lower->origin());
-        if (!upper) {
-            upper = new MaskUpper(lower->origin(), false, false);
-            root.addChild(upper);
-        }
-        upper->addChild(lower.release());
-    }
+    linkLowerNodes(*coarse, made);
     // The tiles above the lowest internal nodes: boxes of 128^3 or more, halved. They cover
     // no finer node, so none of the coarse nodes' points either.
     {
