@@ -160,15 +160,16 @@ void classifyLeafPoints(const Domain& domain, const FloatTree& tree, openvdb::Ma
                     const Coord f = node->offsetToGlobalCoord(n);
                     acc.touchLeaf(Coord(f.x() / s, f.y() / s, f.z() / s));
                 });
-        } else
-        for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
-            const CoordBBox box = coarseBoxOf(leaf->getNodeBoundingBox(), s);
-            if (box.empty()) continue;
-            const int d = openvdb::MaskTree::LeafNodeType::DIM;
-            for (int x = box.min().x() & ~(d - 1); x <= box.max().x(); x += d)
-                for (int y = box.min().y() & ~(d - 1); y <= box.max().y(); y += d)
-                    for (int z = box.min().z() & ~(d - 1); z <= box.max().z(); z += d)
-                        acc.touchLeaf(Coord(x, y, z));
+        } else {
+            for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+                const CoordBBox box = coarseBoxOf(leaf->getNodeBoundingBox(), s);
+                if (box.empty()) continue;
+                const int d = openvdb::MaskTree::LeafNodeType::DIM;
+                for (int x = box.min().x() & ~(d - 1); x <= box.max().x(); x += d)
+                    for (int y = box.min().y() & ~(d - 1); y <= box.max().y(); y += d)
+                        for (int z = box.min().z() & ~(d - 1); z <= box.max().z(); z += d)
+                            acc.touchLeaf(Coord(x, y, z));
+            }
         }
     }
     openvdb::tree::LeafManager<openvdb::MaskTree> leaves(points);

@@ -157,13 +157,9 @@ double surfaceDeviation(const Volume& volume, double iso, const QuadMesh& mesh)
         stencil.read(acc, i);
         offset = double(stencil.sample(i)) - iso;
         if (levelSet && std::abs(offset + iso) >= 0.9 * band) return false;
-        Vec3 g;
-        for (int a = 0; a < 3; ++a) {
-            Vec3 lo = i, hi = i;
-            lo[a] -= 0.5;
-            hi[a] += 0.5;
-            g[a] = double(stencil.sample(hi)) - double(stencil.sample(lo));
-        }
+        float lo[3], hi[3];
+        stencil.halfSteps(i, lo, hi); // sample() half a voxel either way, the same bits
+        const Vec3 g(double(hi[0]) - double(lo[0]), double(hi[1]) - double(lo[1]), double(hi[2]) - double(lo[2]));
         gradient = map.applyIJT(g, world);
         return gradient.lengthSqr() > 0;
     };

@@ -108,7 +108,7 @@ void runSmoothing(MeshT& mesh, const Model& model, std::vector<Kind> kind, std::
             const auto localSize = [&improver](Index v) { return improver.localSize(v); };
             const SurfaceProjector slide = options.moveBoundary ? project : SurfaceProjector();
             const PatchMesh<Model, decltype(localSize)> patchMesh{
-                model,       improver.incident(), improver.kinds(), improver.tags(), localSize, slide, mesh.points,
+                model, improver.incident(), improver.kinds(), improver.tags(), localSize, slide, mesh.points,
                 &improver.relaxedKinds(), options.featureFloor};
             if (zone) {
                 // Where one vertex at a time stalled: the elements under the zone's threshold,
