@@ -93,6 +93,20 @@ if command -v vdb_tool >/dev/null; then
     # All faces are quads: 4 vertex references per 'f' line.
     awk '$1 == "f" && NF != 5 { bad = 1 } $1 == "f" { n++ } END { exit !(n > 0 && !bad) }' "$T/s.obj" \
         || fail "s.obj has no faces or a face that is not a quad"
+    # Two grids of one name (vdb_tool names every sphere "sphere"): chosen by index, and the
+    # default read says which it took and how to take the other.
+    vdb_tool -sphere voxel=0.05 radius=1 -sphere voxel=0.05 radius=0.5 center=2,0,0 \
+        -write "$T/two.vdb" >/dev/null 2>&1 || fail "vdb_tool could not write two spheres"
+    meanx() { awk '$1 == "v" { s += $2; n++ } END { if (n) printf "%.1f", s / n }' "$1"; }
+    for g in 0 1; do
+        "$VDBMESH" -read "$T/two.vdb" grid=$g -quad -write "$T/g$g.obj" 2>"$T/g.txt" \
+            || fail "-read two.vdb grid=$g exited $?: $(cat "$T/g.txt")"
+    done
+    xs="$(meanx "$T/g0.obj") $(meanx "$T/g1.obj")"
+    [ "$xs" = "2.0 0.0" ] || [ "$xs" = "0.0 2.0" ] || fail "grid=0 and grid=1 are not the two spheres (centres at x = $xs)"
+    "$VDBMESH" -read "$T/two.vdb" -quad -write "$T/g.obj" 2>"$T/g.txt" || fail "-read two.vdb exited $?"
+    grep -q "holds 2 float grids; read \[0\] 'sphere' (choose with grid=NAME or grid=INDEX" "$T/g.txt" \
+        || fail "no note on the grid read from two.vdb: $(cat "$T/g.txt")"
 else
     echo "note: vdb_tool not found, pipe test skipped"
 fi
