@@ -517,6 +517,7 @@ void Tool::doSmooth(const ParsedAction& a)
                << "; kept the mesh " << (layered.layered ? "with" : "without") << " the layer";
             mNotes.push_back(os.str());
         }
+        if (!layered.decision.empty()) mNotes.push_back(layered.decision);
         report = std::move(layered.smooth);
     } else {
         smoothQuadMesh(*item.quad, project, o, &report);

@@ -325,12 +325,17 @@ namespace {
 
 /// @a contoured smoothed with @a choice.
 std::pair<HexMesh, LayeredSmoothReport> smoothedWith(const Sample& sample, const HexMesh& contoured,
-                                                     BufferChoice choice)
+                                                     BufferChoice choice, const SmoothOptions& options = {})
 {
     std::pair<HexMesh, LayeredSmoothReport> run{contoured, {}};
-    smoothHexMeshWithLayer(run.first, isosurfaceProjector(sample.volume, ContourOptions{}), choice, SmoothOptions{},
+    smoothHexMeshWithLayer(run.first, isosurfaceProjector(sample.volume, ContourOptions{}), choice, options,
                            &run.second);
     return run;
+}
+
+double worstScaledJacobian(const HexMesh& mesh)
+{
+    return measureQuality(mesh, Convention::Verdict).metrics[int(Metric::ScaledJacobian)].worst;
 }
 
 } // namespace
@@ -353,8 +358,13 @@ TEST(BufferChoice, AutoKeepsTheBetterMesh)
         std::printf("%s: with the layer %zu hexes, worst scaled Jacobian %.4f; without %zu, %.4f; auto kept %s\n",
                     name.c_str(), on.first.hexes.size(), a.minScaledJacobianAfter, off.first.hexes.size(),
                     b.minScaledJacobianAfter, automatic.second.layered ? "the layer" : "no layer");
-        const bool layerMeets = a.invertedAfter == 0 && a.foldedAfter == 0 && a.minScaledJacobianAfter >= 0.6;
-        EXPECT_EQ(automatic.second.comparedBoth, !layerMeets);
+        const bool valid = a.invertedAfter == 0 && a.foldedAfter == 0;
+        const bool layerMeets = valid && a.minScaledJacobianAfter >= 0.6;
+        // Just under the target, only an input that starts as well as the layered mesh ended
+        // is smoothed without the layer too.
+        const bool near = valid && a.minScaledJacobianAfter >= 0.55;
+        EXPECT_EQ(automatic.second.comparedBoth,
+                  !layerMeets && (!near || worstScaledJacobian(contoured) >= a.minScaledJacobianAfter));
         const bool keepLayer = layerMeets || b.minScaledJacobianAfter <= a.minScaledJacobianAfter;
         EXPECT_EQ(automatic.second.layered, keepLayer);
         const HexMesh& expected = keepLayer ? on.first : off.first;
@@ -368,4 +378,27 @@ TEST(BufferChoice, AutoKeepsTheBetterMesh)
     // The box is the case where the choice matters.
     const Sample box = test::smoothSample("box", 0.1);
     EXPECT_FALSE(smoothedWith(box, contourHexes(box.volume, ContourOptions{}), BufferChoice::Auto).second.layered);
+}
+
+// A smooth shape's layered mesh just under the target keeps its layer without a second
+// smoothing: the mesh without the layer starts with hexes of two faces on the curved boundary
+// (0.001 here), and the note says so. The sphere, aimed at a target 0.02 above what it reaches.
+TEST(BufferChoice, AutoNearTheTargetKeepsTheLayerAtOnce)
+{
+    const Sample sample = test::smoothSample("sphere", 0.1);
+    const HexMesh contoured = contourHexes(sample.volume, ContourOptions{});
+    SmoothOptions options;
+    options.targetScaledJacobian = smoothedWith(sample, contoured, BufferChoice::On).second.smooth.minScaledJacobianAfter + 0.02;
+    const auto on = smoothedWith(sample, contoured, BufferChoice::On, options);
+    const auto automatic = smoothedWith(sample, contoured, BufferChoice::Auto, options);
+    const SmoothReport& a = on.second.smooth;
+    std::printf("target %.4f: with the layer %.4f, the input %.4f; %s\n", options.targetScaledJacobian,
+                a.minScaledJacobianAfter, worstScaledJacobian(contoured), automatic.second.decision.c_str());
+    ASSERT_LT(a.minScaledJacobianAfter, options.targetScaledJacobian);
+    ASSERT_GE(a.minScaledJacobianAfter, options.targetScaledJacobian - 0.05);
+    EXPECT_LT(worstScaledJacobian(contoured), 0.1);
+    EXPECT_FALSE(automatic.second.comparedBoth);
+    EXPECT_TRUE(automatic.second.layered);
+    EXPECT_NE(automatic.second.decision.find("not smoothed without the layer"), std::string::npos);
+    EXPECT_TRUE(automatic.first.points == on.first.points);
 }

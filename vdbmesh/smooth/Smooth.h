@@ -223,7 +223,9 @@ enum class BufferChoice {
     /// With the layer; where that mesh is not valid everywhere (an inverted or folded hex) or
     /// stays under SmoothOptions::targetScaledJacobian, the input is smoothed without the layer
     /// too and the better of the two stays: fewer inverted hexes, then fewer folded, then the
-    /// higher worst scaled Jacobian. The layer lifts a smooth shape's boundary hexes (sphere
+    /// higher worst scaled Jacobian. (A valid layered mesh less than 0.05 under the target is
+    /// compared only where the input as it came scores at least as well: see
+    /// SmoothWithLayer.cpp.) The layer lifts a smooth shape's boundary hexes (sphere
     /// 0.41 -> 0.76, CAD part 0.30 -> 0.74); a coarse level of a noisy scan has boundary quads
     /// bent too much for a thin layer under them (MRI level 1: 0.316 with, 0.417 without;
     /// adaptive MRI: 11 hexes folded inside with, none and 0.312 without), and a box's grid
@@ -237,6 +239,8 @@ struct LayeredSmoothReport {
     BufferLayerReport layer;   ///< of the layer inserted (if any)
     SmoothReport smooth;       ///< of the kept mesh
     SmoothReport other;        ///< Auto, both smoothed: of the mesh not kept
+    /// Auto, the layered mesh under the target but not smoothed without the layer: why.
+    std::string decision;
 
     /// Auto, both smoothed: the reports of the mesh with and without the layer.
     const SmoothReport& withLayer() const { return layered ? smooth : other; }
