@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# CAD parts the project was not tuned on: STL files of Open CASCADE's example data (Debian's
+# occt-misc, fetched with apt-get download). The closed ones are meshed, smoothed and checked
+# against the CAD target (0 inverted, 0 folded inside, worst scaled Jacobian >= 0.3, Verdict),
+# read by Gmsh with positive Jacobians, and one is solved on by CalculiX (patch test); an open
+# one is refused with a one-line error that names the file, and no output file is left.
+set -euo pipefail
+VDBMESH=$1
+SRC=$2
+PY=/usr/bin/python3
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+# The package is kept beside the other downloaded test data (tests/support/DebianData.cpp).
+data="$(cd "$(dirname "$VDBMESH")/.." && pwd)/test_data/occt-misc"
+stl="$data/usr/share/opencascade/data/stl"
+if [ ! -d "$stl" ]; then
+  mkdir -p "$data"
+  (cd "$data" && flock "$data/.lock" sh -c 'ls occt-misc_*.deb >/dev/null 2>&1 || apt-get download occt-misc; dpkg-deb -x occt-misc_*.deb .') \
+    >"$T/fetch.txt" 2>&1 || { echo "could not fetch occt-misc:"; cat "$T/fetch.txt"; exit 1; }
+fi
+source "$SRC/tests/e2e/lib/gmsh_reads.sh"
+for part in propeller sh1 sh2; do
+  mkdir -p "$T/$part"
+  "$VDBMESH" -read "$stl/$part.stl" dim=48 -hex -smooth -quality convention=verdict \
+    -write "$T/$part/mesh.inp" "$T/$part/mesh.msh" >"$T/$part/log.txt" 2>&1 || { cat "$T/$part/log.txt"; exit 1; }
+  worst=$(awk '/^scaled_jacobian/ {print $4}' "$T/$part/log.txt")
+  inverted=$(awk '/^inverted:/ {print $2}' "$T/$part/log.txt")
+  folded=$(awk '/^folded inside/ {print $NF}' "$T/$part/log.txt")
+  echo "$part: worst scaled Jacobian $worst, $inverted inverted, $folded folded inside"
+  [ "$inverted" = 0 ] && [ "$folded" = 0 ] || { echo "$part: inverted or folded hexes"; cat "$T/$part/log.txt"; exit 1; }
+  "$PY" -c "import sys; sys.exit(0 if float('$worst') >= 0.3 else 1)" \
+    || { echo "$part: worst scaled Jacobian $worst under the CAD target 0.3"; exit 1; }
+  gmsh_reads "$T/$part" mesh.msh
+done
+"$PY" "$SRC/tests/e2e/patch_test.py" "$T/sh1"
+# bearing.stl has 134 edges not shared by exactly two faces.
+if "$VDBMESH" -read "$stl/bearing.stl" dim=48 -hex -write "$T/bearing.vtu" >"$T/bearing.txt" 2>&1; then
+  echo "bearing.stl (open) was meshed"; exit 1
+fi
+[ "$(wc -l <"$T/bearing.txt")" = 1 ] && grep -q "bearing.stl: not closed: 134 boundary or non-manifold edges" "$T/bearing.txt" \
+  || { echo "unexpected error for bearing.stl:"; cat "$T/bearing.txt"; exit 1; }
+[ ! -e "$T/bearing.vtu" ] || { echo "bearing.vtu was written"; exit 1; }
+echo "bearing.stl: $(cat "$T/bearing.txt")"
