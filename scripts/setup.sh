@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake pkg-config libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libeigen3-dev libgtest-dev zlib1g-dev libinsighttoolkit5-dev libopenvdb-tools
   libexodusii-dev libnetcdf-dev netcdf-bin gmsh calculix-ccx python3-vtk9 python3-nibabel
-  python3-pydicom python3-openvdb libdeal.ii-dev)
+  python3-pydicom python3-openvdb libdeal.ii-dev admesh)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -506,11 +506,19 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
     PolygonSoup soup = readPolygonSoup(path);
     if (soup.triangles.empty() && soup.quads.empty())
         throw InputError(path, "all faces are degenerate (a closed surface is needed)");
-    if (const std::size_t open = countOpenEdges(soup))
+    if (const std::size_t open = countOpenEdges(soup)) {
+        // Debian's admesh repairs STL files only.
+        const std::string repair =
+            volumeExtension(path) == ".stl"
+                ? "repair it, e.g. with Debian's admesh: admesh --nearby --fill-holes "
+                  "--write-binary-stl=closed.stl " + path +
+                      ", then read closed.stl (with selfintersect=union if its faces cross); or "
+                      "close its holes with MeshLab or PyMeshFix"
+                : "repair it or close its holes, e.g. with MeshLab or PyMeshFix";
         throw InputError(path, "not closed: " + std::to_string(open) +
                                    " boundary or non-manifold edges (edges not shared by "
-                                   "exactly two faces) (repair it or close its holes, e.g. "
-                                   "with MeshLab or PyMeshFix)");
+                                   "exactly two faces) (" + repair + ")");
+    }
     if (!options.acceptSelfIntersection)
         if (const auto crossing = findSelfIntersection(soup)) {
             std::ostringstream where;
