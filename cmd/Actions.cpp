@@ -97,6 +97,9 @@ std::vector<ActionSpec> makeActions()
           opt("selfintersect", T::Choice, "reject", "triangle mesh that intersects itself: "
                                                     "refuse it, or mesh the union it encloses",
               {"reject", "union"}),
+          opt("close", T::Double, "0", "triangle mesh: bridge holes and gaps narrower than twice "
+                                       "this many voxels (a morphological closing; rounds "
+                                       "concave edges by as much); 0: the mesh must be closed"),
           memoryOption()},
          "files"},
         {{"sphere"}, "Push a sphere level set", sampleOptions({radius}), ""},

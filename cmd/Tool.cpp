@@ -192,6 +192,8 @@ void Tool::doRead(const ParsedAction& a)
     options.halfWidth = a.getDouble("width");
     if (options.halfWidth <= 0) throw UsageError("-read: width= must be positive");
     options.acceptSelfIntersection = a.getString("selfintersect") == "union";
+    options.closeRadius = a.getDouble("close");
+    if (!(options.closeRadius >= 0)) throw UsageError("-read: close= must not be negative");
     options.memoryBudget = memoryBudget(a);
 
     for (const auto& file : files) {

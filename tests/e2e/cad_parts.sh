@@ -4,7 +4,7 @@
 # against the CAD target (0 inverted, 0 folded inside, worst scaled Jacobian >= 0.3, Verdict),
 # read by Gmsh with positive Jacobians, and one is solved on by CalculiX (patch test); an open
 # one is refused with a one-line error that names the file, and no output file is left; closed
-# by the repair that error suggests, it meets the target too.
+# by the repair that error suggests, it meets the target too, as does another read with close=.
 set -euo pipefail
 VDBMESH=$1
 SRC=$2
@@ -56,3 +56,11 @@ mkdir -p "$T/bearing"
   -write "$T/bearing/mesh.msh" >"$T/bearing/log.txt" 2>&1 || { cat "$T/bearing/log.txt"; exit 1; }
 check_cad_target bearing
 gmsh_reads "$T/bearing" mesh.msh
+# video_part.stl is open too (244 such edges); close=1.5 bridges its gaps.
+mkdir -p "$T/video_part"
+"$VDBMESH" -read "$stl/video_part.stl" dim=48 close=1.5 -hex -smooth -quality convention=verdict \
+  -write "$T/video_part/mesh.msh" >"$T/video_part/log.txt" 2>&1 || { cat "$T/video_part/log.txt"; exit 1; }
+grep -q "video_part.stl: closed by 1.5 voxels (244 open" "$T/video_part/log.txt" \
+  || { echo "no closing note:"; cat "$T/video_part/log.txt"; exit 1; }
+check_cad_target video_part
+gmsh_reads "$T/video_part" mesh.msh

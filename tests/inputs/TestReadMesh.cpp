@@ -9,6 +9,7 @@
 #include "vdbmesh/inputs/Readers.h"
 
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetMeasure.h>
 
 #include <gtest/gtest.h>
 
@@ -247,4 +248,66 @@ TEST(ReadMesh, OpenMeshAndBadIndicesAreRejected)
     inputErrorOf([&] { readVolume(scratch("junk.ply")); });
     writeFile(scratch("short.off"), "OFF\n8 6 0\n0 0 0\n");
     inputErrorOf([&] { readVolume(scratch("short.off")); });
+}
+
+namespace {
+
+/// An OBJ of a unit sphere (@a rings x @a sectors, poles as fans), without the fan at the top
+/// pole and the ring of quads below it when @a hole: an open mesh with a hole 2 sin(2 pi /
+/// rings) wide.
+std::string uvSphere(int rings, int sectors, bool hole)
+{
+    std::ostringstream o;
+    o << "v 0 0 1\nv 0 0 -1\n";
+    for (int r = 1; r < rings; ++r)
+        for (int s = 0; s < sectors; ++s) {
+            const double t = M_PI * r / rings, p = 2 * M_PI * s / sectors;
+            o << "v " << std::sin(t) * std::cos(p) << " " << std::sin(t) * std::sin(p) << " " << std::cos(t) << "\n";
+        }
+    auto at = [&](int r, int s) { return 3 + (r - 1) * sectors + (s % sectors); }; // 1-based
+    for (int s = 0; s < sectors; ++s) {
+        if (!hole) o << "f 1 " << at(1, s) << " " << at(1, s + 1) << "\n";
+        o << "f 2 " << at(rings - 1, s + 1) << " " << at(rings - 1, s) << "\n";
+        for (int r = hole ? 2 : 1; r + 1< rings; ++r)
+            o << "f " << at(r, s) << " " << at(r + 1, s) << " " << at(r + 1, s + 1) << " " << at(r, s + 1) << "\n";
+    }
+    return o.str();
+}
+
+double enclosedVolume(const Volume& v)
+{
+    return openvdb::tools::levelSetVolume(*openvdb::gridPtrCast<openvdb::FloatGrid>(v.grid));
+}
+
+} // namespace
+
+// close=R reads an open mesh as its morphological closing: a sphere with a hole 0.39 wide at its
+// pole (8 voxels of 0.05) comes out whole with close=3, its volume within 2% of the closed
+// sphere's; close=1 cannot bridge it and says how much of the surface the result misses;
+// without close= it is refused. On a closed convex mesh the closing changes nothing but
+// round-off (no concave edge to round).
+TEST(ReadMesh, CloseBridgesSmallHoles)
+{
+    writeFile(scratch("sphere.obj"), uvSphere(32, 48, false));
+    writeFile(scratch("holed.obj"), uvSphere(32, 48, true));
+    ReadOptions options;
+    options.voxel = 0.05;
+    const double closed = enclosedVolume(readVolume(scratch("sphere.obj"), options));
+    EXPECT_NEAR(closed, 4.0 / 3.0 * M_PI, 0.03 * 4.0);
+
+    const std::string refused = inputErrorOf([&] { readVolume(scratch("holed.obj"), options); });
+    EXPECT_NE(refused.find("not closed: 48 boundary"), std::string::npos) << refused;
+    EXPECT_NE(refused.find("close=R"), std::string::npos) << refused;
+
+    options.closeRadius = 3;
+    const Volume bridged = readVolume(scratch("holed.obj"), options);
+    EXPECT_NEAR(enclosedVolume(bridged), closed, 0.02 * closed);
+    ASSERT_EQ(bridged.notes.size(), 1u);
+    EXPECT_NE(bridged.notes[0].find("closed by 3 voxels (48 open"), std::string::npos) << bridged.notes[0];
+    EXPECT_NEAR(enclosedVolume(readVolume(scratch("sphere.obj"), options)), closed, 0.01 * closed);
+
+    options.closeRadius = 1;
+    const std::string narrow = inputErrorOf([&] { readVolume(scratch("holed.obj"), options); });
+    EXPECT_NE(narrow.find("close=1 does not close it ("), std::string::npos) << narrow;
+    EXPECT_NE(narrow.find("% of its surface lies outside"), std::string::npos) << narrow;
 }

@@ -6,9 +6,11 @@
 /// (STL stores every triangle's corners separately, other files often split seams), and the
 /// mesh must be closed: a sign inside/outside is only defined for a closed surface. Nor may
 /// it intersect itself (SelfIntersection.h), unless ReadOptions::acceptSelfIntersection asks
-/// for the union of the regions its shells enclose.
+/// for the union of the regions its shells enclose. ReadOptions::closeRadius reads any soup as
+/// its morphological closing instead (CloseMesh.h).
 #include "vdbmesh/core/Error.h"
 #include "vdbmesh/core/MemoryBudget.h"
+#include "vdbmesh/inputs/CloseMesh.h"
 #include "vdbmesh/inputs/Readers.h"
 #include "vdbmesh/inputs/SelfIntersection.h"
 
@@ -501,25 +503,41 @@ std::size_t countOpenEdges(const PolygonSoup& soup)
     return open;
 }
 
+namespace {
+
+/// 2, 1.5: a user's option as they would write it.
+std::string shortNumber(double x)
+{
+    std::ostringstream s;
+    s << x;
+    return s.str();
+}
+
+} // namespace
+
 Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
 {
     PolygonSoup soup = readPolygonSoup(path);
     if (soup.triangles.empty() && soup.quads.empty())
         throw InputError(path, "all faces are degenerate (a closed surface is needed)");
-    if (const std::size_t open = countOpenEdges(soup)) {
+    const bool closing = options.closeRadius > 0;
+    const std::size_t open = countOpenEdges(soup);
+    if (open && !closing) {
         // Debian's admesh repairs STL files only.
         const std::string repair =
             volumeExtension(path) == ".stl"
-                ? "repair it, e.g. with Debian's admesh: admesh --nearby --fill-holes "
+                ? "read it with close=R to bridge holes narrower than 2R voxels, or repair it, "
+                  "e.g. with Debian's admesh: admesh --nearby --fill-holes "
                   "--write-binary-stl=closed.stl " + path +
                       ", then read closed.stl (with selfintersect=union if its faces cross); or "
                       "close its holes with MeshLab or PyMeshFix"
-                : "repair it or close its holes, e.g. with MeshLab or PyMeshFix";
+                : "read it with close=R to bridge holes narrower than 2R voxels, or repair it "
+                  "or close its holes, e.g. with MeshLab or PyMeshFix";
         throw InputError(path, "not closed: " + std::to_string(open) +
                                    " boundary or non-manifold edges (edges not shared by "
                                    "exactly two faces) (" + repair + ")");
     }
-    if (!options.acceptSelfIntersection)
+    if (!options.acceptSelfIntersection && !closing)
         if (const auto crossing = findSelfIntersection(soup)) {
             std::ostringstream where;
             where << std::setprecision(6) << crossing->point.x() << ", " << crossing->point.y()
@@ -553,6 +571,8 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
                                "along the longest axis (use a larger voxel or dim=)");
     if (!(options.halfWidth >= 1 && std::isfinite(options.halfWidth)))
         throw InputError(path, "halfWidth must be at least 1 voxel");
+    if (!(options.closeRadius >= 0 && options.closeRadius <= 64))
+        throw InputError(path, "close= must be between 0 and 64 voxels");
 
     // meshToLevelSet fills a band of about 2 * halfWidth voxels around the surface, and
     // keeps an index grid (which triangle is nearest) of the same topology while it works:
@@ -565,15 +585,27 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
     for (const auto& t : soup.triangles) area += triangleArea(t[0], t[1], t[2]);
     for (const auto& q : soup.quads)
         area += triangleArea(q[0], q[1], q[2]) + triangleArea(q[0], q[2], q[3]);
-    const double band = area / (voxel * voxel) * (2 * options.halfWidth + 1) + 512;
+    // Closing keeps distances up to the radius and a band beyond, on both sides.
+    const double band = area / (voxel * voxel) * (2 * (options.halfWidth + options.closeRadius) + 1) + 512;
     MemoryBudget(options.memoryBudget ? options.memoryBudget : defaultMemoryBudget())
         .require(3 * estimateFloatGridBytes(std::uint64_t(std::min(band, 1e18))), path,
                  "its level set at voxel=" + std::to_string(voxel),
                  "or a larger voxel= or smaller dim=");
 
     auto transform = openvdb::math::Transform::createLinearTransform(voxel);
-    openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(
-        *transform, soup.points, soup.triangles, soup.quads, float(options.halfWidth));
+    openvdb::FloatGrid::Ptr grid;
+    if (closing) {
+        double outside = 1.0;
+        grid = closedLevelSet(soup, *transform, options.closeRadius, options.halfWidth, &outside);
+        if (!grid)
+            throw InputError(path, "close=" + shortNumber(options.closeRadius) + " does not close it (" +
+                                       shortNumber(std::round(1000.0 * outside) / 10.0) +
+                                       "% of its surface lies outside the result: a hole wider than "
+                                       "twice that many voxels; try a larger close=, or repair it)");
+    } else {
+        grid = openvdb::tools::meshToLevelSet<openvdb::FloatGrid>(*transform, soup.points, soup.triangles,
+                                                                 soup.quads, float(options.halfWidth));
+    }
     if (!grid || grid->activeVoxelCount() == 0)
         throw InputError(path, "the mesh gives an empty level set (is it too thin for voxel=?)");
     grid->setGridClass(openvdb::GRID_LEVEL_SET);
@@ -585,6 +617,10 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
     volume.inside = options.inside.value_or(Inside::Below);
     volume.source = path;
     volume.name = grid->getName();
+    if (closing)
+        volume.notes.push_back(std::filesystem::path(path).filename().string() + ": closed by " +
+                               shortNumber(options.closeRadius) + " voxels (" + std::to_string(open) +
+                               " open or non-manifold edges; concave edges rounded by as much)");
     return volume;
 }
 

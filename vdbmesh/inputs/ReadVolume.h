@@ -52,6 +52,10 @@ struct ReadOptions {
     /// Mesh a self-intersecting mesh as the union of the regions it encloses (CLI
     /// selfintersect=union) instead of refusing it.
     bool acceptSelfIntersection = false;
+    /// Close the mesh morphologically by this many voxels (CLI close=R; see CloseMesh.h):
+    /// holes and gaps narrower than 2R are bridged, so an open or self-intersecting mesh is
+    /// read too; concave edges are rounded by R. 0: the mesh must be closed.
+    double closeRadius = 0;
     /// Memory the reader may allocate, in bytes (0: defaultMemoryBudget(), see
     /// core/MemoryBudget.h); checked before dense buffers and level set conversion.
     std::uint64_t memoryBudget = 0;
