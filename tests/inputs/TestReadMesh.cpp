@@ -268,7 +268,7 @@ std::string uvSphere(int rings, int sectors, bool hole)
     for (int s = 0; s < sectors; ++s) {
         if (!hole) o << "f 1 " << at(1, s) << " " << at(1, s + 1) << "\n";
         o << "f 2 " << at(rings - 1, s + 1) << " " << at(rings - 1, s) << "\n";
-        for (int r = hole ? 2 : 1; r + 1< rings; ++r)
+        for (int r = hole ? 2 : 1; r + 1 < rings; ++r)
             o << "f " << at(r, s) << " " << at(r + 1, s) << " " << at(r + 1, s + 1) << " " << at(r, s + 1) << "\n";
     }
     return o.str();

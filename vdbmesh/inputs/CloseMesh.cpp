@@ -24,7 +24,9 @@ constexpr double kLeastInside = 0.99;
 /// is at most a voxel.
 double insideShare(const openvdb::FloatGrid& closed, const PolygonSoup& soup, double voxel)
 {
-    openvdb::tools::GridSampler<openvdb::FloatGrid, openvdb::tools::BoxSampler> sample(closed);
+    const openvdb::FloatGrid::ConstAccessor accessor = closed.getConstAccessor();
+    const openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sample(
+        accessor, closed.transform());
     size_t inside = 0, count = 0;
     auto test = [&](const openvdb::Vec3d& p) {
         ++count;

@@ -526,16 +526,14 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
         // Debian's admesh repairs STL files only.
         const std::string repair =
             volumeExtension(path) == ".stl"
-                ? "read it with close=R to bridge holes narrower than 2R voxels, or repair it, "
-                  "e.g. with Debian's admesh: admesh --nearby --fill-holes "
-                  "--write-binary-stl=closed.stl " + path +
-                      ", then read closed.stl (with selfintersect=union if its faces cross); or "
-                      "close its holes with MeshLab or PyMeshFix"
-                : "read it with close=R to bridge holes narrower than 2R voxels, or repair it "
-                  "or close its holes, e.g. with MeshLab or PyMeshFix";
+                ? ", e.g. with Debian's admesh: admesh --nearby --fill-holes --write-binary-stl=closed.stl " +
+                      path + ", then read closed.stl (with selfintersect=union if its faces cross); or close its "
+                             "holes with MeshLab or PyMeshFix"
+                : " or close its holes, e.g. with MeshLab or PyMeshFix";
         throw InputError(path, "not closed: " + std::to_string(open) +
-                                   " boundary or non-manifold edges (edges not shared by "
-                                   "exactly two faces) (" + repair + ")");
+                                   " boundary or non-manifold edges (edges not shared by exactly two faces) "
+                                   "(read it with close=R to bridge holes narrower than 2R voxels, or repair it" +
+                                   repair + ")");
     }
     if (!options.acceptSelfIntersection && !closing)
         if (const auto crossing = findSelfIntersection(soup)) {
