@@ -135,8 +135,9 @@ std::vector<ActionSpec> makeActions()
           opt("tether", T::Double, "2",
               "how far (in local element sizes) boundary vertices of poor elements may leave the "
               "isosurface; 0 keeps every boundary vertex on it"),
-          opt("zone", T::Int, "6",
-              "hex meshes: rounds in which all elements under scaled Jacobian 0.65 move together"),
+          opt("zone", T::Int, "10",
+              "hex meshes: rounds in which the elements under scaled Jacobian 0.65 (after the "
+              "first, those near the worst) move together"),
           opt("patches", T::Int, "100",
               "patches of vertices around the worst element moved together at the end")},
          ""},

@@ -180,8 +180,9 @@ struct SmoothOptions {
     int worstPatches = 100;
     /// Before the patches, on hex meshes: the elements under scaled Jacobian 0.65 (and a ring
     /// around) move together, in at most this many rounds (see WorstZone.h): an adaptive mesh's
-    /// transition templates, tied along its refinement front, rise together. 0: none.
-    int zoneRounds = 6;
+    /// transition templates, tied along its refinement front, rise together; after the first
+    /// round, only those near the zone's worst (ZoneOptions::band) unless a round stalls. 0: none.
+    int zoneRounds = 10;
     /// The zone descends in blocks, cubes of this many mean edge lengths (a vertex whose
     /// elements reach past its cube waits for the next round, on a grid shifted by half a cube),
     /// the blocks at once, each kept or undone on its own worst. The million-hex ROI sphere's

@@ -29,9 +29,20 @@ struct ZoneOptions {
     /// round of 100 or 200 iterations), at 1.1 / 1.0 / 1.4 s.
     int rings = 1;
     /// Rounds, each on the zone of the last one's result, sharper by roundSharper; they stop
-    /// once a round lifts the worst by less than minGain. Torus, 150 iterations a round:
-    /// 0.584, 0.603, 0.609 after rounds 1, 2, 3, 0.618 after 6 (ROI sphere 0.584, 0.591).
-    int rounds = 6;
+    /// once a round of the whole zone lifts the worst by less than minGain. Torus, 150
+    /// iterations a round: 0.584, 0.603, 0.609 after rounds 1, 2, 3, 0.618 after 6 (ROI sphere
+    /// 0.584, 0.591).
+    int rounds = 10;
+    /// After the first round the zone narrows to the elements whose worst-first weight,
+    /// exp(-sharpness * (q - worst)), is at least exp(-band) (q < worst + band / sharpness,
+    /// and under `below`): the others hardly pull on the descent but cost as much as the
+    /// rest. A round that lifts the worst by less than minGain is followed by one of the whole
+    /// zone again. The million-hex ROI sphere: zone 12.2 -> 9.7 s, worst 0.6026 -> 0.6029 (its
+    /// zone after the first round: 3,600-45,000 of 120,000 vertices, except where its worst is
+    /// crowded); the adaptive torus, whose worst lies in a crowd, keeps nearly the whole zone
+    /// (0.624 -> 0.625). Narrow from the first round, the torus stalls at 0.41 (its worst needs
+    /// the wide zone's room once).
+    double band = 7.0;
     int iterations = 150;
     /// The first round's sharpness is this times the smoother's (30): a zone holds thousands
     /// of elements near its worst (torus, 2 rings: 1.5x 0.561 over 2 rounds of 50, 3x 0.597
@@ -88,7 +99,8 @@ std::vector<std::vector<Index>> zoneBlocks(const PatchMesh<Model, LocalSize>& me
     return blocks;
 }
 
-/// Lifts the elements under ZoneOptions::below together (see the file comment): the movable
+/// Lifts the elements under ZoneOptions::below together (see the file comment), after the first
+/// round those within ZoneOptions::band of the worst, unless the last round stalled: the movable
 /// vertices (PatchMesh::movable) of those elements and ZoneOptions::rings rings beyond descend
 /// the worst-first energy, block by block (zoneBlocks, cubes of ZoneOptions::blockEdges mean
 /// edges, the grid shifted by half a cube each round), the blocks at once. From its best iterate
@@ -111,10 +123,13 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
     report.worstBefore = report.worstAfter = *std::min_element(scaled.begin(), scaled.end());
     sharpness *= options.sharper;
     std::vector<char> seen(mesh.points.size(), 0), waiting(mesh.points.size(), 0);
+    bool whole = true; // the first round, and one after a round that stalled, take the whole zone
     for (int round = 0; round < options.rounds; ++round, sharpness *= options.roundSharper) {
+        const double below =
+            whole ? options.below : std::min(options.below, report.worstAfter + options.band / sharpness);
         std::vector<Index> hood;
         for (size_t e = 0; e < elements.size(); ++e)
-            if (scaled[e] < options.below)
+            if (scaled[e] < below)
                 for (Index v : elements[e])
                     if (!seen[v]) {
                         seen[v] = 1;
@@ -170,7 +185,9 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
         bool held = false;
         for (Index v : elements[worstAt]) held = held || waiting[v];
         for (Index v : hood) waiting[v] = 0;
-        if (gained < options.minGain && !held) break;
+        const bool stalled = gained < options.minGain && !held;
+        if (stalled && whole) break;
+        whole = stalled;
     }
     return report;
 }
