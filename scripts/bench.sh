@@ -40,9 +40,9 @@ done
 echo
 # Issue 6's pipeline target: 1 M smoothed hexes in under 20 s (contour, refine, buffer layer,
 # smooth, measure), the wall time of the whole command.
-# The default smoothing runs the worst zone (about 24 s here, for +0.055 on the worst hex);
-# zone=0 is the run the 20 s target is measured on.
-for zone in 6 0; do
+# The default smoothing (zone=10) is the run the target is measured on: without the worst zone
+# (zone=0) the mesh stays under the quality target (worst scaled Jacobian about 0.55 < 0.6).
+for zone in 10 0; do
     echo "== the whole pipeline to 1.1 M smoothed hexes (ROI sphere, voxel 0.002), all threads, -smooth zone=$zone =="
     start=$(date +%s.%N)
     build/cmd/vdbmesh -verbose -sphere voxel=0.002 -hex err=roi roi=sphere:0.7,0,0,0.6 -smooth zone=$zone \
