@@ -168,7 +168,10 @@ public:
     /// iterate; or, given a condition @a ceiling, at the iterate of the best worst scaled
     /// Jacobian with no inversion and no condition number over it (the energy's minimum need
     /// not be the max-min point), stopping once kStall iterates in a row did not better it.
-    void descend(const ScoreParams& params, double size, int maxIterations, double ceiling = -1)
+    /// With @a resumeStep, each line search after the first starts from twice the step the
+    /// last one took (at most 1) instead of 1 (see runDescent).
+    void descend(const ScoreParams& params, double size, int maxIterations, double ceiling = -1,
+                 bool resumeStep = false)
     {
         const bool tracking = ceiling >= 0;
         std::vector<Vec3> best;
@@ -181,7 +184,7 @@ public:
             saveInto(best);
             sinceBest = 0;
         };
-        runDescent(params, size, maxIterations, [&](int inverted) {
+        runDescent(params, size, maxIterations, resumeStep, [&](int inverted) {
             consider(inverted);
             return !(tracking && sinceBest > kStall);
         });
@@ -209,9 +212,13 @@ public:
 
 private:
     /// The descent itself; @a accepted(inverted) sees each accepted iterate (its energy() just
-    /// evaluated) and returns whether to go on.
+    /// evaluated) and returns whether to go on. With @a resumeStep a line search starts from
+    /// twice the last accepted step (at most the quasi-Newton step 1): where the projected
+    /// surface vertices bend the model (a scan's folds), every search halved from 1 some 30
+    /// times (the level-0 MRI zone: 1,001 energies for 32 iterations, 13 s; 133 and 2.2 s so).
     template <typename Accepted>
-    void runDescent(const ScoreParams& params, double size, int maxIterations, const Accepted& accepted)
+    void runDescent(const ScoreParams& params, double size, int maxIterations, bool resumeStep,
+                    const Accepted& accepted)
     {
         constexpr int kHistory = 8;
         constexpr double kArmijo = 1e-4;
@@ -239,6 +246,7 @@ private:
         std::deque<double> sys, yys; ///< per pair: s.y and y.y
         auto rho = [&](size_t k) { return 1.0 / sys[k]; };
         std::vector<Vec3> spareS, spareY;
+        double lastStep = 1.0; // of the quasi-Newton direction, in the last line search
         for (int iteration = 0; iteration < maxIterations; ++iteration) {
             // Two-loop recursion: direction = -H g. Each update of the direction and the dot
             // product that follows it share one pass (on a million-hex zone the vectors are
@@ -246,7 +254,7 @@ private:
             // of separate passes, so the bits are too.
             const size_t m = ss.size();
             std::vector<double> alphas(m);
-            double step = 1.0;
+            double step = resumeStep ? std::min(1.0, 2.0 * lastStep) : 1.0;
             if (m == 0) {
                 forEachVertex([&](size_t i) { direction[i] = -g[i]; });
                 double longest = 0;
@@ -321,6 +329,7 @@ private:
                 forEachVertex([&](size_t i) { mPoints[mVertices[i]] = start[i]; });
                 return;
             }
+            if (m > 0) lastStep = step;
             if (!accepted(trialInverted)) return;
             fixFrozen(trialGradient);
             // The storage of the pair the history drops is used again for the next one.

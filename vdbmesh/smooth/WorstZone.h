@@ -163,7 +163,7 @@ ZoneReport improveWorstZone(const PatchMesh<Model, LocalSize>& mesh, double cond
                 const std::vector<Vec3> saved = patch.save();
                 const double ceiling = std::max(conditionTarget, parts.before.maxCondition);
                 patch.descend(patchEnergy(sharpness, options.conditionScale, parts.before), parts.size,
-                              options.iterations, ceiling);
+                              options.iterations, ceiling, /*resumeStep=*/true);
                 const LocalEval after = evaluateElements(mesh.model, parts.around, at, ScoreParams{});
                 kept[b] = after.inverted == 0 && after.minScaled > parts.before.minScaled &&
                           after.maxCondition <= ceiling;
