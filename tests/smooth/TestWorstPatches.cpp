@@ -93,7 +93,7 @@ TEST(WorstPatches, LiftTheWorstOfAnAdaptiveSphere)
     EXPECT_EQ(differ, 0u);
 }
 
-// The zone in small blocks (cubes of 12 mean edges, 150 blocks in 6 rounds, each kept or undone
+// The zone in small blocks (cubes of 12 mean edges, 86 blocks in 10 rounds, each kept or undone
 // on its own, at once): it still lifts the worst without inverting or passing the condition
 // ceiling, and 1 and 2 threads give the same points.
 TEST(WorstPatches, ZoneBlocksAreIndependent)

@@ -6,7 +6,9 @@
 /// (100 patches: adaptive torus 0.323 -> 0.555, ROI sphere 0.417 -> 0.565), the zone lifts them
 /// together (0.618 and 0.591 in 5.7 and 3.0 s). A large zone descends in spatial blocks at
 /// once, each stopping and kept on its own (zoneBlocks): the million-hex ROI sphere's zone
-/// 18.6 -> 12.9 s, its worst 0.6036 -> 0.6026. Internal to vdbmesh/smooth.
+/// 18.6 -> 12.9 s, its worst 0.6036 -> 0.6026. After its first round the zone narrows to the
+/// elements near its worst (ZoneOptions::band): 12.2 -> 9.6 s, 0.6029. Internal to
+/// vdbmesh/smooth.
 #pragma once
 
 #include "vdbmesh/smooth/WorstPatches.h"
