@@ -10,7 +10,6 @@
 
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 namespace vdbmesh {
 namespace contour {
@@ -65,13 +64,6 @@ openvdb::CoordBBox materialBoundingBox(const openvdb::FloatGrid& grid, const Ter
         });
     forEachTile(grid.tree(), inside, [&](openvdb::Index, const openvdb::CoordBBox& tile, float) { box.expand(tile); });
     return box;
-}
-
-std::string str(double v)
-{
-    std::ostringstream os;
-    os << v;
-    return os.str();
 }
 
 } // namespace
@@ -133,7 +125,7 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
         // The outer sphere: centred on the object's bounding box, by default twice its radius.
         const openvdb::CoordBBox box = materialBoundingBox(*volume.grid, inside);
         if (box.empty())
-            throw InputError(volume.source, "nothing is inside the isosurface at iso " + str(iso));
+            throw InputError(volume.source, "nothing is inside the isosurface at iso " + messageNumber(iso));
         Vec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
         for (int corner = 0; corner < 8; ++corner) {
             const Vec3 w = domain.indexToWorld(Vec3(corner & 1 ? box.max().x() : box.min().x(),
@@ -148,10 +140,10 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
         const double halfDiagonal = 0.5 * (hi - lo).length();
         sphere.radius = options.sphereRadius ? *options.sphereRadius : 2.0 * halfDiagonal;
         if (!(sphere.radius > 0.0) || !std::isfinite(sphere.radius))
-            throw UsageError("sphere=" + str(sphere.radius) + " must be a positive radius");
+            throw UsageError("sphere=" + messageNumber(sphere.radius) + " must be a positive radius");
         if (sphere.radius <= halfDiagonal)
-            throw UsageError("sphere=" + str(sphere.radius) + " does not enclose the object (its "
-                             "bounding box needs a radius above " + str(halfDiagonal) + ")");
+            throw UsageError("sphere=" + messageNumber(sphere.radius) + " does not enclose the object (its "
+                             "bounding box needs a radius above " + messageNumber(halfDiagonal) + ")");
         domain.terms.push_back(sphere);
         domain.surfaceNames = {"isosurface", "outer_sphere"};
         break;
@@ -163,7 +155,7 @@ Domain makeDomain(const Volume& volume, const ContourOptions& options, bool hexM
         // Material is a <= F <= b whatever the volume's inside side.
         domain.terms.push_back(isoTerm(a, Inside::Above, tie));
         domain.terms.push_back(isoTerm(b, Inside::Below, tie));
-        domain.surfaceNames = {"isosurface_" + str(a), "isosurface_" + str(b)};
+        domain.surfaceNames = {"isosurface_" + messageNumber(a), "isosurface_" + messageNumber(b)};
         break;
     }
     }

@@ -3,6 +3,7 @@
 /// an exit code (2 for bad input or usage, 1 for internal errors).
 #pragma once
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -19,6 +20,15 @@ public:
 private:
     std::string mFile;
 };
+
+/// A number as a message shows it, the way a user writes it (2, 1.5, 0.001): the stream's
+/// default form, 6 significant digits.
+inline std::string messageNumber(double x)
+{
+    std::ostringstream s;
+    s << x;
+    return s.str();
+}
 
 /// A wrong command line: unknown action or option, malformed value.
 class UsageError : public std::runtime_error {

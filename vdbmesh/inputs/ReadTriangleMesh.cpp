@@ -503,18 +503,6 @@ std::size_t countOpenEdges(const PolygonSoup& soup)
     return open;
 }
 
-namespace {
-
-/// 2, 1.5: a user's option as they would write it.
-std::string shortNumber(double x)
-{
-    std::ostringstream s;
-    s << x;
-    return s.str();
-}
-
-} // namespace
-
 Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
 {
     PolygonSoup soup = readPolygonSoup(path);
@@ -596,8 +584,8 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
         double outside = 1.0;
         grid = closedLevelSet(soup, *transform, options.closeRadius, options.halfWidth, &outside);
         if (!grid)
-            throw InputError(path, "close=" + shortNumber(options.closeRadius) + " does not close it (" +
-                                       shortNumber(std::round(1000.0 * outside) / 10.0) +
+            throw InputError(path, "close=" + messageNumber(options.closeRadius) + " does not close it (" +
+                                       messageNumber(std::round(1000.0 * outside) / 10.0) +
                                        "% of its surface lies outside the result: a hole wider than "
                                        "twice that many voxels; try a larger close=, or repair it)");
     } else {
@@ -617,7 +605,7 @@ Volume readTriangleMesh(const std::string& path, const ReadOptions& options)
     volume.name = grid->getName();
     if (closing)
         volume.notes.push_back(std::filesystem::path(path).filename().string() + ": closed by " +
-                               shortNumber(options.closeRadius) + " voxels (" + std::to_string(open) +
+                               messageNumber(options.closeRadius) + " voxels (" + std::to_string(open) +
                                " open or non-manifold edges; concave edges rounded by as much)");
     return volume;
 }
